@@ -1,0 +1,50 @@
+"""Gain tuning from the cooperative status, Eq. 12.
+
+As printed, Eq. 12 reads ``K = K0 / (1 + exp(-a*w_das + b))`` in State II. That gives
+K(0) = 0.40 K0, so the gain would drop to 0.4 K0 the instant State II starts — against the
+paper's own words ("b is determined so that K approaches K0 when w_das = 0", "smooth
+shift"). The reading that fits every statement, and our default ``form="smooth"``, is
+
+    K = K0 / (1 + exp(-a * (w_das + b)))   in State II,     K = K0 otherwise,
+
+with a = 10, b = 0.4, K0 = 0.5 N*m/m: K(0) = 0.982 K0, K(-0.1) = 0.953 K0, and K falls
+below delta^2 K0 = 0.3 K0 at w_das = -0.485. ``form="paper-literal"`` gives the printed one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from coopsteer._jit import jit
+
+STATE_II = 2
+GAIN_FORMS = {"smooth": 0, "paper-literal": 1}
+
+
+@jit
+def gain_value(w_das, state, k0, a, b, literal):
+    """K(w_das) of Eq. 12 [N*m/m]; ``literal`` selects the form as printed."""
+    if state != STATE_II:
+        return k0
+    arg = -a * w_das + b if literal else -a * (w_das + b)
+    if arg > 700.0:
+        return 0.0
+    return k0 / (1.0 + math.exp(arg))
+
+
+def gain(w_das, state, K0=0.5, a=10.0, b=0.4, form="smooth"):
+    """Assist gain of Eq. 12 for scalars or arrays of ``w_das`` [N*m^2/s] and ``state`` (1-4).
+
+    ``form`` is ``"smooth"`` (default, see the module docstring) or ``"paper-literal"``.
+    Returns a float for scalar input, else an array of the broadcast shape.
+    """
+    if form not in GAIN_FORMS:
+        raise ValueError(f"form = {form!r} is not a gain form; use one of {sorted(GAIN_FORMS)}")
+    w = np.asarray(w_das, dtype=float)
+    s = np.asarray(state)
+    arg = -a * w + b if form == "paper-literal" else -a * (w + b)
+    with np.errstate(over="ignore"):
+        k = np.where(s == STATE_II, K0 / (1.0 + np.exp(arg)), K0)
+    return float(k) if k.ndim == 0 else k

@@ -1,0 +1,44 @@
+"""The time-to-line-crossing baseline, Eq. 15 (after Tsoi, Mulder & Abbink 2010).
+
+Constant gain K0. ``TLC = -(y - y_lm) / ydot`` to the marker of the lane the CG is in that
+the vehicle moves towards. When ``0 < TLC < threshold`` (1.5 s) and a lane lies beyond that
+marker, the target becomes that lane. Setting the target is idempotent, so it happens once
+per crossing; a driver who then aborts keeps the new target — the drawback the paper names.
+"""
+
+import math
+
+from coopsteer._jit import jit
+from coopsteer.model.road import lane_center, lane_of, lane_toward
+
+
+@jit
+def time_to_line_crossing(y, ydot, y_marker):
+    """TLC [s] of Eq. 15: -(y - y_marker) / ydot; +inf when not moving towards the marker."""
+    if ydot == 0.0:
+        return math.inf
+    tlc = -(y - y_marker) / ydot
+    return tlc if tlc > 0.0 else math.inf
+
+
+@jit
+def approaching_marker(y, ydot, width, side, n_lanes):
+    """``(tlc, lane_beyond)``: TLC [s] to the marker ahead in the direction of ``ydot``.
+
+    ``lane_beyond`` is the lane across that marker, or -1 at a road edge (then tlc = inf).
+    """
+    lane = lane_of(y, width, side, n_lanes)
+    direction = 1.0 if ydot > 0 else (-1.0 if ydot < 0 else 0.0)
+    beyond = lane_toward(lane, direction, side, n_lanes)
+    if beyond < 0:
+        return math.inf, -1
+    y_marker = 0.5 * (lane_center(lane, width, side) + lane_center(beyond, width, side))
+    return time_to_line_crossing(y, ydot, y_marker), beyond
+
+
+@jit
+def tlc_switch(target_lane, tlc, lane_beyond, threshold_s):
+    """New target lane: ``lane_beyond`` when 0 < tlc < threshold (Eq. 15), else unchanged."""
+    if lane_beyond >= 0 and 0.0 < tlc < threshold_s:
+        return lane_beyond
+    return target_lane

@@ -1,0 +1,1 @@
+"""The virtual participant: tactical, operational and neuromuscular layers, and the population."""

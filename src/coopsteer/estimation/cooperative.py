@@ -1,0 +1,182 @@
+"""Pseudo-power (Eqs. 3-5), pseudo-work (Eqs. 6-8) and cooperative status (Eqs. 9-10, Table 1).
+
+Pseudo-work is the mean pseudo-power over the last ``window_s`` seconds, *including* the
+current sample; before a whole window has elapsed it is the mean of the samples there are.
+Two forms that agree to round-off:
+
+* streaming (:func:`window_push`), O(1) per sample, used by the closed loop and the
+  real-time loop: a running sum over a ring buffer, re-summed exactly each time the ring
+  wraps so that round-off cannot accumulate over a long trial;
+* offline (:func:`estimate_status`), over whole arrays, for logs from a rig or a car.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from coopsteer._jit import jit
+
+STATE_I, STATE_II, STATE_III, STATE_IV = 1, 2, 3, 4
+STATE_NAMES = {STATE_I: "I", STATE_II: "II", STATE_III: "III", STATE_IV: "IV"}
+
+
+@jit
+def pseudo_power(torque, ydot):
+    """Pseudo-power [N*m*m/s] of a steering torque [N*m] on lateral velocity [m/s], Eqs. 3-5."""
+    return torque * ydot
+
+
+@jit
+def classify(w_c, w_das, gamma1_sq, gamma2_sq):
+    """Cooperative status of Table 1 from pseudo-work [N*m^2/s]; the inequalities are inclusive.
+
+    Driver initiative (Eq. 9): ``w_c >= -gamma1_sq``; consistent intent (Eq. 10) adds
+    ``w_das >= -gamma2_sq``. Returns 1 (I), 2 (II), 3 (III) or 4 (IV).
+    """
+    driver_led = w_c >= -gamma1_sq
+    das_agrees = w_das >= -gamma2_sq
+    if driver_led:
+        return STATE_I if das_agrees else STATE_II
+    return STATE_III if das_agrees else STATE_IV
+
+
+def window_length(window_s: float, dt_s: float) -> int:
+    """Number of samples N in the pseudo-work window: round(window_s / dt_s), at least 1."""
+    return max(1, int(round(window_s / dt_s)))
+
+
+@jit
+def window_push(ring, pos, count, total, value):
+    """Push one pseudo-power sample into a ring buffer; return ``(pos, count, total, mean)``.
+
+    ``ring`` (length N) is modified in place; ``pos`` is the slot for the next sample,
+    ``count`` how many samples are in the window (<= N), ``total`` their running sum.
+    The mean is Eqs. 6-8 over the last N samples including this one. When the ring wraps,
+    the total is recomputed from the ring (amortised O(1)), bounding round-off.
+    """
+    n = ring.shape[0]
+    if count == n:
+        total -= ring[pos]
+    else:
+        count += 1
+    ring[pos] = value
+    total += value
+    pos += 1
+    if pos == n:
+        pos = 0
+        total = 0.0
+        for i in range(count):
+            total += ring[i]
+    return pos, count, total, total / count
+
+
+@dataclass(frozen=True)
+class StatusEstimate:
+    """Offline cooperative-status estimate over a whole log.
+
+    Attributes are NumPy arrays of the input's length: ``time_s``, ``w_c`` and ``w_das``
+    [N*m^2/s], ``state`` (int8: 1 = I, 2 = II, 3 = III, 4 = IV); ``w_msl`` and
+    ``iii_cooperative`` (III-a when ``w_msl >= 0``) when the muscle torque was given.
+    """
+
+    time_s: np.ndarray
+    w_c: np.ndarray
+    w_das: np.ndarray
+    state: np.ndarray
+    w_msl: np.ndarray | None = None
+    iii_cooperative: np.ndarray | None = None
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per sample: ``t, w_c, w_das, state`` (+ ``w_msl, iii_cooperative``)."""
+        cols = {"t": self.time_s, "w_c": self.w_c, "w_das": self.w_das, "state": self.state}
+        if self.w_msl is not None:
+            cols["w_msl"] = self.w_msl
+            cols["iii_cooperative"] = self.iii_cooperative
+        return pd.DataFrame(cols)
+
+
+def _checked(name: str, values, n: int | None) -> np.ndarray:
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional, got shape {arr.shape}")
+    if n is not None and arr.shape[0] != n:
+        raise ValueError(f"{name} has {arr.shape[0]} samples but time_s has {n}; pass arrays of one length")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ValueError(f"{name} is not finite at sample {bad[0]} (value {arr[bad[0]]}); remove or fill it")
+    return arr
+
+
+def _uniform_step(time_s: np.ndarray) -> float:
+    """The sampling step [s] of a strictly increasing, uniformly spaced time vector."""
+    if time_s.shape[0] < 2:
+        raise ValueError("time_s needs at least two samples")
+    steps = np.diff(time_s)
+    back = np.flatnonzero(steps <= 0)
+    if back.size:
+        i = back[0] + 1
+        raise ValueError(f"time_s does not increase at sample {i} (t = {time_s[i]} s after {time_s[i - 1]} s)")
+    dt = float(np.median(steps))
+    off = np.flatnonzero(np.abs(steps - dt) > 0.01 * dt)
+    if off.size:
+        i = off[0] + 1
+        raise ValueError(
+            f"time_s is not uniformly spaced at sample {i} (step {steps[i - 1]:.6g} s, typical {dt:.6g} s); "
+            "resample the log to a fixed rate first"
+        )
+    return dt
+
+
+def sliding_mean(values: np.ndarray, n: int) -> np.ndarray:
+    """Mean of the last ``n`` samples including each one (fewer at the start), Eqs. 6-8 offline."""
+    csum = np.concatenate(([0.0], np.cumsum(values)))
+    idx = np.arange(1, values.shape[0] + 1)
+    lo = np.maximum(idx - n, 0)
+    return (csum[idx] - csum[lo]) / (idx - lo)
+
+
+def classify_arrays(w_c: np.ndarray, w_das: np.ndarray, gamma1_sq: float, gamma2_sq: float) -> np.ndarray:
+    """Table 1 over arrays of pseudo-work; int8 states 1-4 (vectorised :func:`classify`)."""
+    driver_led = w_c >= -gamma1_sq
+    agrees = w_das >= -gamma2_sq
+    state = np.where(driver_led, np.where(agrees, STATE_I, STATE_II), np.where(agrees, STATE_III, STATE_IV))
+    return state.astype(np.int8)
+
+
+def estimate_status(time_s, tau_c, tau_das, ydot, window_s=0.5, gamma1_sq=0.2, gamma2_sq=0.1, tau_msl=None):
+    """Cooperative status of a whole log (Eqs. 3-10, Table 1).
+
+    Parameters
+    ----------
+    time_s : array, uniformly spaced and strictly increasing [s]
+    tau_c, tau_das : arrays, contact and assist torque [N*m]
+    ydot : array, lateral velocity of the vehicle [m/s]
+    window_s : float, Delta T of Eqs. 6-8 [s]; must be at least one sample step
+    gamma1_sq, gamma2_sq : float, the thresholds of Eqs. 9-10 [N*m^2/s]
+    tau_msl : array, optional, muscle torque [N*m] (simulation only): adds ``w_msl`` and the
+        III-a / III-b split (``iii_cooperative``: True where state III and ``w_msl >= 0``).
+
+    Returns
+    -------
+    StatusEstimate
+    """
+    t = _checked("time_s", time_s, None)
+    n = t.shape[0]
+    dt = _uniform_step(t)
+    if not window_s > 0 or window_s < dt * (1 - 1e-9):
+        raise ValueError(f"window_s = {window_s} must be at least one sample step ({dt:.6g} s)")
+    for name, value in (("gamma1_sq", gamma1_sq), ("gamma2_sq", gamma2_sq)):
+        if not np.isfinite(value) or value < 0:
+            raise ValueError(f"{name} = {value} must be a finite number >= 0")
+    ydot_arr = _checked("ydot", ydot, n)
+    n_win = window_length(window_s, dt)
+    w_c = sliding_mean(_checked("tau_c", tau_c, n) * ydot_arr, n_win)
+    w_das = sliding_mean(_checked("tau_das", tau_das, n) * ydot_arr, n_win)
+    state = classify_arrays(w_c, w_das, gamma1_sq, gamma2_sq)
+    if tau_msl is None:
+        return StatusEstimate(t, w_c, w_das, state)
+    w_msl = sliding_mean(_checked("tau_msl", tau_msl, n) * ydot_arr, n_win)
+    return StatusEstimate(t, w_c, w_das, state, w_msl, (state == STATE_III) & (w_msl >= 0))

@@ -1,0 +1,39 @@
+"""A straight road of parallel lanes (SPEC.md §2).
+
+Lane 0 is the travel lane, centre y = 0. With ``traffic_side = "left"`` (Japan, as in the
+paper) further lanes lie to the right (negative y); with ``"right"`` they lie to the left.
+``side`` below is that direction as a sign: -1 for left-hand traffic, +1 for right-hand.
+"""
+
+import math
+
+from coopsteer._jit import jit
+
+
+def side_sign(traffic_side: str) -> float:
+    """Direction [sign of y] in which lane indices grow: -1 for left-hand traffic, +1 for right."""
+    return -1.0 if traffic_side == "left" else 1.0
+
+
+@jit
+def lane_center(lane, width, side):
+    """Centre [m] of lane ``lane`` (0 = travel lane)."""
+    return side * width * lane
+
+
+@jit
+def lane_of(y, width, side, n_lanes):
+    """Index of the lane containing lateral position ``y`` [m], clipped to the road."""
+    lane = int(math.floor(side * y / width + 0.5))
+    return min(max(lane, 0), n_lanes - 1)
+
+
+@jit
+def lane_toward(lane, direction, side, n_lanes):
+    """The lane next to ``lane`` in the y-direction ``direction`` (sign), or -1 if none exists."""
+    if direction == 0.0:
+        return -1
+    nxt = lane + (1 if direction * side > 0 else -1)
+    if nxt < 0 or nxt >= n_lanes:
+        return -1
+    return nxt

@@ -1,0 +1,139 @@
+"""Scenario files and the other vehicles' motion.
+
+A scenario is a TOML file (see ``docs/scenarios.md`` and the bundled ``A.toml``, ``B.toml``):
+top-level ``name``, ``description``, ``visibility_m``, ``settle_s``, ``max_duration_s`` and
+one ``[[vehicle]]`` table per other vehicle (OV) with ``id``, ``x_m`` (initial CG position,
+the host starts at x = 0 in the travel lane), ``speed_kph``, ``lane`` (0 = travel lane) and
+optionally ``length_m`` and ``beside_host``. A vehicle with ``beside_host = "<id of the
+group's head>"`` is Scenario B's middle vehicle: it drives at its own speed until the host
+draws level, then keeps beside the host, never closer than ``min_gap_m`` behind the head.
+Other vehicles drive at constant speed in their lane.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from coopsteer._jit import jit
+from coopsteer.config import ConfigError, _describe
+
+TRAFFIC_DTYPE = np.dtype(
+    [("x0", "f8"), ("speed", "f8"), ("lane", "i8"), ("length", "f8"), ("head", "i8"), ("min_gap", "f8")]
+)
+HOST_LENGTH_M = 4.8
+VEHICLE_WIDTH_M = 1.8
+BUNDLED = ("A", "B")
+
+
+class ScenarioError(ConfigError):
+    """A scenario file is wrong; the message names the vehicle or field."""
+
+
+class Vehicle(BaseModel):
+    """One other vehicle of a scenario file."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    id: str
+    x_m: float = Field(description="initial CG position along the road [m]; the host starts at 0")
+    speed_kph: float = Field(gt=0, le=250)
+    lane: int = Field(0, ge=0)
+    length_m: float = Field(4.8, gt=0, le=25)
+    beside_host: str | None = Field(None, description="id of the group head this vehicle keeps behind")
+    min_gap_m: float = Field(12.0, gt=0, description="closest CG gap behind the head when beside_host")
+
+
+class Scenario(BaseModel):
+    """A whole scenario: other vehicles, visibility and when the trial ends."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    name: str
+    description: str = ""
+    visibility_m: float = Field(80.0, gt=0, le=1000)
+    settle_s: float = Field(10.0, ge=0, le=120, description="driving on after the last vehicle is passed")
+    max_duration_s: float = Field(900.0, gt=0, le=7200)
+    vehicle: tuple[Vehicle, ...] = Field(default=(), description="the other vehicles")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        ids = [v.id for v in self.vehicle]
+        dup = {i for i in ids if ids.count(i) > 1}
+        if dup:
+            raise ValueError(f"vehicle ids {sorted(dup)} are used twice; give each vehicle its own id")
+        by_id = {v.id: v for v in self.vehicle}
+        for v in self.vehicle:
+            if v.beside_host is not None:
+                head = by_id.get(v.beside_host)
+                if head is None:
+                    raise ValueError(f"vehicle '{v.id}': beside_host names '{v.beside_host}', which is no vehicle")
+                if head.lane != v.lane or head.x_m - v.x_m < v.min_gap_m:
+                    raise ValueError(
+                        f"vehicle '{v.id}' must start in the lane of '{head.id}' at least min_gap_m behind it"
+                    )
+        return self
+
+    def check_against(self, n_lanes: int) -> None:
+        """Reject vehicles in lanes that do not exist and vehicles that overlap at the start."""
+        for v in self.vehicle:
+            if v.lane >= n_lanes:
+                raise ScenarioError(
+                    f"scenario '{self.name}': vehicle '{v.id}' is in lane {v.lane}, but the road has "
+                    f"{n_lanes} lanes (0 to {n_lanes - 1})"
+                )
+        bodies = [("host", 0.0, 0, HOST_LENGTH_M)] + [(v.id, v.x_m, v.lane, v.length_m) for v in self.vehicle]
+        for i, (a, xa, la, lna) in enumerate(bodies):
+            for b, xb, lb, lnb in bodies[i + 1 :]:
+                if la == lb and abs(xa - xb) < 0.5 * (lna + lnb):
+                    raise ScenarioError(
+                        f"scenario '{self.name}': '{a}' and '{b}' overlap at the start "
+                        f"(lane {la}, x = {xa} m and {xb} m); move one of them"
+                    )
+
+    def traffic_array(self, n_lanes: int) -> np.ndarray:
+        """The other vehicles as a structured array (SI units) for the compiled step."""
+        self.check_against(n_lanes)
+        index = {v.id: i for i, v in enumerate(self.vehicle)}
+        out = np.zeros(len(self.vehicle), dtype=TRAFFIC_DTYPE)
+        for i, v in enumerate(self.vehicle):
+            head = index[v.beside_host] if v.beside_host else -1
+            out[i] = (v.x_m, v.speed_kph / 3.6, v.lane, v.length_m, head, v.min_gap_m)
+        return out
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A bundled scenario by name (``"A"``, ``"B"``) or a scenario file by path."""
+    text_path = Path(name_or_path)
+    if str(name_or_path) in BUNDLED:
+        text = resources.files("coopsteer.scenario").joinpath(f"{name_or_path}.toml").read_text()
+        source = f"bundled scenario {name_or_path}"
+    elif text_path.is_file():
+        text = text_path.read_text()
+        source = str(text_path)
+    else:
+        raise ScenarioError(
+            f"no scenario '{name_or_path}': use one of {', '.join(BUNDLED)} or the path to a scenario .toml file"
+        )
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source} is not valid TOML: {exc}") from None
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        raise ScenarioError(f"{source}: {_describe(err)}") from None
+
+
+@jit
+def vehicle_x(traffic, i, t, x_host):
+    """CG position [m] of other vehicle ``i`` at time ``t`` [s] (beside-host rule in the module doc)."""
+    v = traffic[i]
+    x = v.x0 + v.speed * t
+    if v.head >= 0:
+        h = traffic[v.head]
+        x_cap = h.x0 + h.speed * t - v.min_gap
+        x = min(max(x_host, x), x_cap)
+    return x

@@ -1,0 +1,108 @@
+"""The one declared log schema: every writer and reader of trial logs uses it.
+
+A log is one Parquet file per trial, SI units, one row per logged sample. The trial's
+settings, seed, scenario, condition, participant and the software version are stored as
+JSON in the Parquet file metadata under the key ``coopsteer``. See ``docs/log-format.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+#: (name, numpy dtype, unit, meaning) for every column of a trial log, in file order.
+COLUMNS: tuple[tuple[str, str, str, str], ...] = (
+    ("t", "f8", "s", "time since the start of the trial"),
+    ("x", "f8", "m", "longitudinal position of the host vehicle's CG along the road"),
+    ("y", "f8", "m", "lateral position of the CG, ISO 8855 (y to the left); travel-lane centre is 0"),
+    ("ydot", "f8", "m/s", "lateral velocity of the CG in the road frame"),
+    ("psi", "f8", "rad", "heading relative to the road, counter-clockwise positive"),
+    ("yaw_rate", "f8", "rad/s", "yaw rate"),
+    ("theta", "f8", "rad", "steering-wheel angle, positive steers left"),
+    ("theta_dot", "f8", "rad/s", "steering-wheel angular velocity"),
+    ("tau_c", "f8", "N*m", "contact torque between hand and wheel (Eq. 2), as a sensor sees it"),
+    ("tau_msl", "f8", "N*m", "driver muscle torque (known in simulation only; NaN from a real person)"),
+    ("tau_das", "f8", "N*m", "assist motor torque (Eq. 11)"),
+    ("tau_v", "f8", "N*m", "torque from the vehicle: self-aligning torque and simulator viscosity"),
+    ("y_d", "f8", "m", "assist target lane centre (for 'none': centre of the lane the CG is in)"),
+    ("K", "f8", "N*m/m", "assist gain K(w_das) (Eq. 12); 0 for 'none'"),
+    ("e", "f8", "m", "lateral error y_d - y"),
+    ("w_c", "f8", "N*m^2/s", "pseudo-work of the contact torque (Eq. 6)"),
+    ("w_das", "f8", "N*m^2/s", "pseudo-work of the assist torque (Eq. 8)"),
+    ("w_msl", "f8", "N*m^2/s", "pseudo-work of the muscle torque (Eq. 7); NaN where tau_msl is unknown"),
+    ("state", "i1", "-", "cooperative status, Table 1: 1 = I, 2 = II, 3 = III, 4 = IV"),
+    ("tlc", "f8", "s", "time to line crossing (Eq. 15) to the marker the CG moves towards; inf if none"),
+    ("gap_ahead", "f8", "m", "CG gap to the nearest vehicle ahead in the host's lane; NaN if none visible"),
+    ("gap_beside", "f8", "m", "signed CG gap to the nearest vehicle in the adjacent lane; NaN if none"),
+    ("y_ref", "f8", "m", "the driver's own lateral reference (virtual driver; NaN for a person)"),
+    ("maneuver", "i1", "-", "driver's tactical state: 0 keep lane, 1 changing lane"),
+    ("collision", "i1", "-", "1 while the host overlaps another vehicle"),
+)
+
+NAMES: tuple[str, ...] = tuple(c[0] for c in COLUMNS)
+UNITS: dict[str, str] = {c[0]: c[2] for c in COLUMNS}
+LOG_DTYPE = np.dtype([(c[0], c[1]) for c in COLUMNS])
+METADATA_KEY = b"coopsteer"
+
+
+class LogError(ValueError):
+    """A log file or table does not follow the schema."""
+
+
+def empty_log(n_rows: int) -> np.ndarray:
+    """A structured array of ``n_rows`` log rows (all NaN / 0), in the declared schema."""
+    log = np.zeros(n_rows, dtype=LOG_DTYPE)
+    for name, kind, _, _ in COLUMNS:
+        if kind == "f8":
+            log[name] = np.nan
+    return log
+
+
+def to_frame(log: np.ndarray) -> pd.DataFrame:
+    """The structured log array as a DataFrame with the schema's columns."""
+    return pd.DataFrame({name: log[name] for name in NAMES})
+
+
+def write_parquet(frame: pd.DataFrame, path: str | os.PathLike, meta: dict) -> Path:
+    """Write one trial log atomically: to a temporary file beside ``path``, then rename.
+
+    An interrupted write therefore never leaves a half-written file under ``path``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    existing = table.schema.metadata or {}
+    table = table.replace_schema_metadata({**existing, METADATA_KEY: json.dumps(meta, default=str).encode()})
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp, compression="zstd")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def read_parquet(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
+    """Read a trial log and its metadata; missing schema columns raise :class:`LogError`."""
+    path = Path(path)
+    if not path.exists():
+        raise LogError(f"log file {path} does not exist")
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise LogError(f"{path} is not a readable Parquet log ({exc})") from None
+    raw = (table.schema.metadata or {}).get(METADATA_KEY, b"{}")
+    frame = table.to_pandas()
+    missing = [n for n in ("t",) if n not in frame.columns]
+    if missing:
+        raise LogError(f"{path} lacks the columns {missing}; see docs/log-format.md")
+    return frame, json.loads(raw)

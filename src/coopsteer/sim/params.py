@@ -1,0 +1,115 @@
+"""Static parameters and mutable state of one trial, as named NumPy records for the compiled step.
+
+:func:`pack_params` turns the settings tree, one participant and a scenario into a single
+record (``PARAMS_DTYPE``); :func:`initial_state` gives the state record at t = 0. The
+compiled code reads fields by name (``p.k0``, ``s.theta``), never by position.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from coopsteer.assist import CONDITION_CODES
+from coopsteer.assist.gain import GAIN_FORMS
+from coopsteer.assist.lkas import lag_factor
+from coopsteer.config import Settings
+from coopsteer.driver.population import Participant
+from coopsteer.estimation.cooperative import window_length
+from coopsteer.model.road import side_sign
+from coopsteer.model.vehicle import GRAVITY_MPS2, understeer_gradient
+from coopsteer.scenario.traffic import Scenario
+
+#: Where the hand torque comes from: the virtual driver, a commanded hand torque (keyboard,
+#: mouse), or a real wheel whose angle, rate and contact torque are measured.
+VIRTUAL, HAND_TORQUE, MEASURED_WHEEL = 0, 1, 2
+
+_INT_PARAMS = ("saturating", "n_lanes", "n_window", "condition", "literal", "log_every", "driver_every",
+               "max_steps", "hand_source", "d_delay_n")
+_FLOAT_PARAMS = (
+    "speed_mps", "mass_kg", "yaw_inertia", "lf_m", "lr_m", "cf", "cr", "fyf_max", "fyr_max",
+    "steering_ratio", "trail_m", "feel_factor", "viscosity", "i_str", "b_str", "curvature_to_delta",
+    "sat_gradient", "lane_width", "side", "gamma1_sq", "gamma2_sq", "tau_c_noise", "ydot_noise", "k0", "a",
+    "b", "lag_a", "preview_distance", "delta_sq", "tlc_threshold", "max_torque", "dt", "driver_dt",
+    "visibility", "settle_s", "d_preview_s", "d_gain", "d_wander_m", "d_wander_tau_s", "d_activation_s",
+    "d_k_arm", "d_sat_comp", "d_noise_nm", "d_noise_tau_s", "d_i_arm", "d_b_arm", "d_lc_duration_s",
+    "d_start_gap_m", "d_start_ttc_s", "d_return_gap_m", "d_ahead_clear_m",
+)
+PARAMS_DTYPE = np.dtype([(n, "i8") for n in _INT_PARAMS] + [(n, "f8") for n in _FLOAT_PARAMS])
+
+_INT_STATE = ("k", "c_pos", "c_count", "das_pos", "das_count", "msl_pos", "msl_count", "status", "target_lane",
+              "latched", "mode", "drv_lane", "tick", "delay_pos", "collision", "n_collisions", "lane_changes",
+              "done")
+_FLOAT_STATE = (
+    "t", "x", "y", "psi", "vy", "r", "ydot", "theta", "theta_dot", "theta_ddot", "tau_c", "tau_msl",
+    "tau_das", "tau_v", "f_yf", "c_total", "das_total", "msl_total", "w_c", "w_das", "w_msl", "K", "y_d", "e",
+    "tlc", "lc_t0", "lc_from", "lc_to", "y_ref", "wander", "noise_held", "noise_act", "theta_cmd",
+    "theta_act", "gap_ahead", "gap_beside", "drv_gap", "drv_closing", "ret_behind", "ret_ahead",
+    "passed_t", "hand_tau", "meas_theta", "meas_theta_dot", "meas_tau_c",
+)
+STATE_DTYPE = np.dtype([(n, "i8") for n in _INT_STATE] + [(n, "f8") for n in _FLOAT_STATE])
+
+
+def sat_gradient(settings: Settings) -> float:
+    """Steady-state aligning torque felt at the wheel per wheel angle [N*m/rad].
+
+    tau_v / theta = eta * trail * (m l_r / L) * V^2 / (L + K_us V^2) / G_s^2 on the linear model.
+    """
+    v = settings.vehicle
+    k_us = understeer_gradient(v.mass_kg, v.lf_m, v.lr_m, v.cf_n_per_rad, v.cr_n_per_rad)
+    per_delta = v.speed_mps**2 / (v.wheelbase_m + k_us * v.speed_mps**2)
+    return v.feel_factor * v.trail_m * v.mass_kg * v.lr_m / v.wheelbase_m * per_delta / v.steering_ratio**2
+
+
+def pack_params(settings: Settings, participant: Participant, scenario: Scenario,
+                hand_source: int = VIRTUAL, duration_s: float | None = None) -> np.ndarray:
+    """One params record (array of length 1) for the compiled step."""
+    v, st, rd, es, asst, sim = (settings.vehicle, settings.steering, settings.road, settings.estimator,
+                                settings.assist, settings.sim)
+    k_us = understeer_gradient(v.mass_kg, v.lf_m, v.lr_m, v.cf_n_per_rad, v.cr_n_per_rad)
+    driver_every = max(1, int(round(1.0 / (sim.driver_rate_hz * sim.dt_s))))
+    driver_dt = driver_every * sim.dt_s
+    duration = scenario.max_duration_s if duration_s is None else duration_s
+    load_f = v.mass_kg * GRAVITY_MPS2 * v.lr_m / v.wheelbase_m
+    pr = participant
+    values = dict(
+        saturating=int(v.tyre == "saturating"), n_lanes=rd.n_lanes,
+        n_window=window_length(es.window_s, sim.dt_s), condition=CONDITION_CODES[asst.condition],
+        literal=GAIN_FORMS[asst.gain_form], log_every=sim.log_every, driver_every=driver_every,
+        max_steps=int(math.ceil(duration / sim.dt_s)), hand_source=hand_source,
+        d_delay_n=max(0, int(round(pr.delay_s / driver_dt))),
+        speed_mps=v.speed_mps, mass_kg=v.mass_kg, yaw_inertia=v.yaw_inertia_kgm2, lf_m=v.lf_m, lr_m=v.lr_m,
+        cf=v.cf_n_per_rad, cr=v.cr_n_per_rad, fyf_max=v.friction_coefficient * load_f,
+        fyr_max=v.friction_coefficient * (v.mass_kg * GRAVITY_MPS2 - load_f),
+        steering_ratio=v.steering_ratio, trail_m=v.trail_m, feel_factor=v.feel_factor,
+        viscosity=v.viscosity_nms_per_rad, i_str=st.wheel_inertia_kgm2, b_str=st.wheel_damping_nms_per_rad,
+        curvature_to_delta=v.wheelbase_m + k_us * v.speed_mps**2, sat_gradient=sat_gradient(settings),
+        lane_width=rd.lane_width_m, side=side_sign(rd.traffic_side), gamma1_sq=es.gamma1_sq,
+        gamma2_sq=es.gamma2_sq, tau_c_noise=es.tau_c_noise_nm, ydot_noise=es.ydot_noise_mps,
+        k0=asst.k0_nm_per_m, a=asst.a, b=asst.b, lag_a=lag_factor(sim.dt_s, asst.lag_s),
+        preview_distance=v.speed_mps * asst.preview_time_s, delta_sq=asst.delta_sq,
+        tlc_threshold=asst.tlc_threshold_s, max_torque=asst.max_torque_nm, dt=sim.dt_s, driver_dt=driver_dt,
+        visibility=scenario.visibility_m, settle_s=scenario.settle_s,
+        d_preview_s=pr.preview_s, d_gain=pr.steer_gain, d_wander_m=pr.wander_m, d_wander_tau_s=pr.wander_tau_s,
+        d_activation_s=pr.activation_s, d_k_arm=pr.k_arm_nm_per_rad, d_sat_comp=pr.sat_comp,
+        d_noise_nm=pr.motor_noise_nm, d_noise_tau_s=pr.motor_noise_tau_s, d_i_arm=pr.arm_inertia_kgm2,
+        d_b_arm=pr.arm_damping_nms_per_rad, d_lc_duration_s=pr.lc_duration_s, d_start_gap_m=pr.start_gap_m,
+        d_start_ttc_s=pr.start_ttc_s, d_return_gap_m=pr.return_gap_m, d_ahead_clear_m=pr.ahead_clear_m,
+    )
+    rec = np.zeros(1, dtype=PARAMS_DTYPE)
+    for name, value in values.items():
+        rec[0][name] = value
+    return rec
+
+
+def initial_state() -> np.ndarray:
+    """The state record at t = 0: centred in the travel lane, wheel straight, nothing felt yet."""
+    s = np.zeros(1, dtype=STATE_DTYPE)
+    for name in ("gap_ahead", "gap_beside", "drv_gap", "passed_t", "meas_theta", "meas_theta_dot",
+                 "meas_tau_c"):
+        s[0][name] = np.nan
+    for name in ("tlc", "ret_behind", "ret_ahead"):
+        s[0][name] = np.inf
+    s[0]["status"] = 1
+    return s

@@ -1,0 +1,151 @@
+"""Input checks shared by :mod:`~coopsteer.analysis.segment` and :mod:`~coopsteer.analysis.metrics`.
+
+Every problem with a log is reported as one :class:`MetricsError` whose message names the column, the first
+offending row (the frame's index label) and time, and says how to fix it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+#: Largest allowed relative deviation of one sample step from the median step.
+SAMPLING_TOLERANCE = 0.01
+
+TRAFFIC_SIDES = ("left", "right")
+
+
+class MetricsError(ValueError):
+    """A trial log, or an argument, that the analysis cannot use; the message says what and how to fix it."""
+
+
+@dataclass(frozen=True)
+class LaneGeometry:
+    """The two-lane straight road in the internal frame used by the analysis.
+
+    Internally the lateral position is ``q = sign * y`` [m], so that for either traffic side the travel
+    lane centre is ``q = 0``, the overtaking lane centre ``q = lane_width_m`` and the marker between them
+    ``q = lane_width_m / 2``. Angles and torques are mapped the same way; ``sign`` is -1 for left-hand
+    traffic (the paper's, overtaking lane at y = -3.0 m) and +1 for right-hand traffic.
+    """
+
+    lane_width_m: float
+    sign: float
+
+    @property
+    def marker_q_m(self) -> float:
+        """Internal position of the marker between travel and overtaking lane [m]."""
+        return 0.5 * self.lane_width_m
+
+
+def lane_geometry(lane_width_m: float, traffic_side: str) -> LaneGeometry:
+    """Checked :class:`LaneGeometry` for a lane width [m] and a traffic side ("left" or "right")."""
+    if traffic_side not in TRAFFIC_SIDES:
+        raise MetricsError(f"traffic_side must be 'left' or 'right', got {traffic_side!r}")
+    problem = f"lane_width_m must be a positive number of metres, got {lane_width_m!r}"
+    try:
+        width = float(lane_width_m)
+    except (TypeError, ValueError):
+        raise MetricsError(problem) from None
+    if not np.isfinite(width) or width <= 0.0:
+        raise MetricsError(problem)
+    return LaneGeometry(lane_width_m=width, sign=-1.0 if traffic_side == "left" else 1.0)
+
+
+def _where(frame: pd.DataFrame, position: int, t: np.ndarray | None) -> str:
+    label = frame.index[position]
+    when = f", t = {t[position]:.6g} s" if t is not None and np.isfinite(t[position]) else ""
+    return f"row {label!r}{when}"
+
+
+def _numeric(frame: pd.DataFrame, name: str) -> np.ndarray:
+    try:
+        return frame[name].to_numpy(dtype=float)
+    except (TypeError, ValueError):
+        raise MetricsError(
+            f"column {name!r} is not numeric (dtype {frame[name].dtype}); convert it to numbers in SI units"
+        ) from None
+
+
+def _check_finite(frame: pd.DataFrame, name: str, values: np.ndarray, t: np.ndarray | None) -> None:
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise MetricsError(
+            f"column {name!r} has a non-finite value ({values[i]}) at {_where(frame, i, t)}; "
+            "drop or interpolate such rows before the analysis"
+        )
+
+
+def _check_time(frame: pd.DataFrame, t: np.ndarray) -> float:
+    step = np.diff(t)
+    bad = step <= 0.0
+    if bad.any():
+        i = int(np.argmax(bad)) + 1
+        raise MetricsError(
+            f"column 't' is not strictly increasing at {_where(frame, i, t)} "
+            f"(previous t = {t[i - 1]:.6g} s); sort the log by 't' and drop duplicate samples"
+        )
+    median = float(np.median(step))
+    off = np.abs(step - median) > SAMPLING_TOLERANCE * median
+    if off.any():
+        i = int(np.argmax(off)) + 1
+        raise MetricsError(
+            f"column 't' is not uniformly sampled: the step to {_where(frame, i, t)} is {step[i - 1]:.6g} s, "
+            f"the median step is {median:.6g} s (tolerance {SAMPLING_TOLERANCE:.0%}); "
+            "resample the log to a uniform time grid first"
+        )
+    return float((t[-1] - t[0]) / (t.size - 1))
+
+
+def read_log(
+    frame: pd.DataFrame, required: Iterable[str], optional: Iterable[str] = ()
+) -> tuple[dict[str, np.ndarray], float]:
+    """Checked float arrays of one trial's columns, and its sample step [s].
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One trial, one row per sample, columns as in :data:`coopsteer.sim.log.COLUMNS`.
+    required : iterable of str
+        Columns that must be present, numeric and finite; ``"t"`` must be among them.
+    optional : iterable of str
+        Columns read when present (numeric, NaN/inf allowed; absent ones are left out of the result).
+
+    Returns
+    -------
+    columns : dict of str to numpy.ndarray
+        Float64 arrays by column name.
+    dt : float
+        Mean sample step [s] (uniform within 1 %).
+
+    Raises
+    ------
+    MetricsError
+        Missing or non-numeric columns, NaN/inf in a required column, fewer than two rows, time not
+        strictly increasing, or sampling steps off the median by more than 1 %.
+    """
+    if not isinstance(frame, pd.DataFrame):
+        raise MetricsError(f"expected a pandas DataFrame of log rows, got {type(frame).__name__}")
+    required = tuple(required)
+    missing = [name for name in required if name not in frame.columns]
+    if missing:
+        raise MetricsError(
+            f"required column {missing[0]!r} is missing (the analysis needs {', '.join(required)}); "
+            "add it or rename your column to the log schema in docs/log-format.md"
+        )
+    if len(frame) < 2:
+        raise MetricsError(f"the log has {len(frame)} row(s); the analysis needs at least 2 samples")
+    cols = {name: _numeric(frame, name) for name in required}
+    _check_finite(frame, "t", cols["t"], None)
+    for name in required:
+        if name != "t":
+            _check_finite(frame, name, cols[name], cols["t"])
+    dt = _check_time(frame, cols["t"])
+    for name in optional:
+        if name in frame.columns and name not in cols:
+            cols[name] = _numeric(frame, name)
+    return cols, dt

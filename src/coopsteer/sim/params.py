@@ -44,7 +44,7 @@ _INT_STATE = ("k", "c_pos", "c_count", "das_pos", "das_count", "msl_pos", "msl_c
 _FLOAT_STATE = (
     "t", "x", "y", "psi", "vy", "r", "ydot", "theta", "theta_dot", "theta_ddot", "tau_c", "tau_msl",
     "tau_das", "tau_v", "f_yf", "c_total", "das_total", "msl_total", "w_c", "w_das", "w_msl", "K", "y_d", "e",
-    "tlc", "lc_t0", "lc_from", "lc_to", "y_ref", "wander", "noise_held", "noise_act", "theta_cmd",
+    "tlc", "lc_t0", "lc_from", "lc_to", "y_ref", "wander_raw", "wander", "noise_held", "noise_act", "theta_cmd",
     "theta_act", "gap_ahead", "gap_beside", "drv_gap", "drv_closing", "ret_behind", "ret_ahead",
     "passed_t", "hand_tau", "meas_theta", "meas_theta_dot", "meas_tau_c",
 )

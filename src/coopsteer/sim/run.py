@@ -75,6 +75,15 @@ def simulate(state, params, traffic, rings, delay, noise, sensor, log):
     return n
 
 
+@jit
+def advance(state, params, traffic, rings, delay, noise, sensor, n_steps):
+    """Advance by ``n_steps`` steps without logging (the real-time loop calls it with 1)."""
+    s = state[0]
+    p = params[0]
+    for _ in range(n_steps):
+        step(s, p, traffic, rings, delay, noise, sensor)
+
+
 def trial_seed(seed: int, participant: str, scenario: str, condition: str) -> np.random.SeedSequence:
     """The seed sequence of one trial, derived from the study seed and the trial's identity."""
     words = [ord(c) for c in f"{participant}|{scenario}"]

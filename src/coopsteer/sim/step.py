@@ -20,7 +20,7 @@ from coopsteer.assist.lane_change import intent_switch
 from coopsteer.assist.lkas import limit, lkas_torque, preview_error
 from coopsteer.assist.tlc import approaching_marker, tlc_switch
 from coopsteer.driver.neuromuscular import activation, muscle_torque
-from coopsteer.driver.steering import ou_step, preview_angle
+from coopsteer.driver.steering import ou_step, preview_angle, smooth_wander
 from coopsteer.driver.tactical import CHANGE, KEEP, may_return, reference_at, wants_to_overtake
 from coopsteer.estimation.cooperative import classify, pseudo_power, window_push
 from coopsteer.model.road import lane_center, lane_of
@@ -112,7 +112,8 @@ def driver_decide(s, p, delay, noise):
     old = (s.delay_pos + 1) % n if s.tick >= n - 1 else 0
     s.delay_pos = (s.delay_pos + 1) % n
     j = min(s.tick, noise.shape[0] - 1)
-    s.wander = ou_step(s.wander, p.d_wander_tau_s, p.d_wander_m, p.driver_dt, noise[j, 0])
+    s.wander_raw, s.wander = smooth_wander(s.wander_raw, s.wander, p.d_wander_tau_s, p.d_wander_m, p.driver_dt,
+                                           noise[j, 0])
     s.noise_held = ou_step(s.noise_held, p.d_noise_tau_s, p.d_noise_nm, p.driver_dt, noise[j, 1])
     s.theta_cmd = preview_angle(aim + s.wander, delay[old, 0], delay[old, 1], p.d_preview_s, p.d_gain, p)
     s.tick += 1

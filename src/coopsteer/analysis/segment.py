@@ -23,8 +23,9 @@ Algorithm (internal lateral coordinate ``q``: travel-lane centre 0, overtaking-l
    and still moving that way.
 4. **End.** From the switch on (at most ``max_settle_s``, never past the next marker crossing), the first
    sample from which the wheel stays settled for ``settle_hold_s``: ``|θ̇| < theta_dot_settle_rad_s`` and
-   (with ``settle_angle``) the angle within ``theta_band_rad`` of its settled value. If none is found the
-   region ends at the search limit and is marked ``settled=False``.
+   (with ``settle_angle``) the angle within ``theta_band_rad`` of its settled value. If no such hold is
+   found, the region ends at the first sample that meets the criterion without the hold, or else at the
+   search limit, and is marked ``settled=False``.
 5. **Straight regions** are the travel-lane samples outside lane-change regions; overtaking-lane samples
    outside them are reported as ``"overtaking"`` segments and not analysed.
 
@@ -191,6 +192,7 @@ class _Signals:
     th: np.ndarray
     thd: np.ndarray
     th_ref: float
+    quiet: np.ndarray
     settled_from: np.ndarray
     crossings: np.ndarray
 
@@ -213,7 +215,8 @@ def _end(sig: _Signals, ie: int, limit: int) -> tuple[int, bool]:
     found = np.flatnonzero(sig.settled_from[ie:hi])
     if found.size:
         return ie + int(found[0]), True
-    return hi, False
+    calm = np.flatnonzero(sig.quiet[ie:hi])
+    return (ie + int(calm[0]) if calm.size else hi), False
 
 
 def _crossing_time(t: np.ndarray, q: np.ndarray, i: int, marker: float, dt: float) -> float:
@@ -283,7 +286,7 @@ def segment_arrays(
     side = q > geom.marker_q_m
     crossings = np.flatnonzero(side[1:] != side[:-1]) + 1
     hold = max(1, int(round(params.settle_hold_s / dt)))
-    sig = _Signals(q, th_q, thd_q, th_ref, _settled_from(quiet, hold), crossings)
+    sig = _Signals(q, th_q, thd_q, th_ref, quiet, _settled_from(quiet, hold), crossings)
     lane = lane_with_hysteresis(q, geom.lane_width_m, params.lane_entry_m)
     changes, used = _lane_changes(t, sig, lane, geom, dt, params)
     lc = np.zeros(t.size, dtype=bool)

@@ -87,7 +87,8 @@ class Segment:
 
     ``direction`` is the lateral direction of a lane change in the road frame (ISO 8855: +1 to the left,
     towards +y; -1 to the right), 0 for other kinds. ``t_cross`` is the CG's marker crossing [s] (NaN for
-    other kinds); ``settled`` is False when a lane change's end was cut at a search limit.
+    other kinds); ``settled`` is False when a lane change's end was not found by the held settle criterion
+    (see the module docstring, step 4).
     """
 
     kind: Kind
@@ -106,7 +107,7 @@ class Segment:
         return self.t_end - self.t_start
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Segmentation:
     """Result of :func:`segment`: the segments in time order and per-sample masks.
 

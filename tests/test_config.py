@@ -1,0 +1,197 @@
+"""Settings: the defaults of SPEC.md, TOML loading, and errors that name the field and the value."""
+
+import textwrap
+
+import pydantic
+import pytest
+
+from coopsteer.config import ConfigError, Settings, load_config, settings_from_dict
+
+
+def write(tmp_path, text: str):
+    path = tmp_path / "settings.toml"
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_defaults_equal_the_spec():
+    s = Settings()
+    assert s.assist.k0_nm_per_m == 0.5
+    assert s.assist.a == 10.0
+    assert s.assist.b == 0.4
+    assert s.assist.lag_s == 0.15
+    assert s.assist.preview_time_s == 1.3
+    assert s.assist.delta_sq == 0.3
+    assert s.assist.tlc_threshold_s == 1.5
+    assert s.assist.gain_form == "smooth"
+    assert s.vehicle.speed_kph == 60.0
+    assert s.vehicle.speed_mps == pytest.approx(60.0 / 3.6)
+    assert s.estimator.gamma1_sq == 0.2
+    assert s.estimator.gamma2_sq == 0.1
+    assert s.estimator.window_s == 0.5
+    assert s.estimator.tau_c_noise_nm == 0.0 and s.estimator.ydot_noise_mps == 0.0
+    assert s.sim.dt_s == 0.001
+
+
+def test_plant_and_road_defaults_equal_the_spec():
+    s = Settings()
+    v = s.vehicle
+    assert (v.mass_kg, v.yaw_inertia_kgm2, v.lf_m, v.lr_m) == (1800.0, 3800.0, 1.40, 1.65)
+    assert v.wheelbase_m == pytest.approx(3.05)
+    assert (v.cf_n_per_rad, v.cr_n_per_rad) == (120e3, 150e3)
+    assert (v.steering_ratio, v.trail_m) == (16.0, 0.04)
+    assert v.tyre == "linear"
+    assert (s.steering.wheel_inertia_kgm2, s.steering.wheel_damping_nms_per_rad) == (0.05, 0.3)
+    assert (s.road.lane_width_m, s.road.n_lanes, s.road.traffic_side) == (3.0, 2, "left")
+
+
+def test_a_good_file_loads_and_overrides(tmp_path):
+    path = write(tmp_path, """
+        [assist]
+        k0_nm_per_m = 0.8
+        gain_form = "paper-literal"
+        condition = "tlc"
+
+        [estimator]
+        window_s = 1.0
+
+        [vehicle]
+        speed_kph = 80
+        tyre = "saturating"
+
+        [road]
+        traffic_side = "right"
+        n_lanes = 3
+    """)
+    s = load_config(path)
+    assert s.assist.k0_nm_per_m == 0.8
+    assert s.assist.gain_form == "paper-literal"
+    assert s.assist.condition == "tlc"
+    assert s.estimator.window_s == 1.0
+    assert s.vehicle.speed_kph == 80.0 and isinstance(s.vehicle.speed_kph, float)
+    assert s.vehicle.tyre == "saturating"
+    assert s.road.traffic_side == "right" and s.road.n_lanes == 3
+    # everything else keeps its default
+    assert s.assist.a == 10.0 and s.estimator.gamma1_sq == 0.2 and s.sim.dt_s == 0.001
+
+
+def test_an_empty_file_gives_the_defaults(tmp_path):
+    assert load_config(write(tmp_path, "")) == Settings()
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "value"),
+    [
+        ("[assist]\nk0_nm_per_m = 0.5\ngian = 3\n", "assist.gian", "3"),
+        ("[assistant]\nk0 = 1\n", "assistant", "k0"),
+        ('[vehicle]\nspeed_kph = "fast"\n', "vehicle.speed_kph", "'fast'"),
+        ("[vehicle]\nspeed_kph = [60]\n", "vehicle.speed_kph", "[60]"),
+        ("[steering]\nwheel_inertia_kgm2 = -0.05\n", "steering.wheel_inertia_kgm2", "-0.05"),
+        ("[vehicle]\nyaw_inertia_kgm2 = -3800.0\n", "vehicle.yaw_inertia_kgm2", "-3800.0"),
+        ("[estimator]\nwindow_s = 0.0\n", "estimator.window_s", "0.0"),
+        ("[estimator]\nwindow_s = -0.5\n", "estimator.window_s", "-0.5"),
+        ("[estimator]\nwindow_s = 0.0005\n", "window_s", "0.0005"),
+        ("[estimator]\nwindow_s = 0.004\n[sim]\ndt_s = 0.005\n", "window_s", "0.004"),
+        ("[assist]\nlag_s = 0.0\n", "assist.lag_s", "0.0"),
+        ("[assist]\nlag_s = -0.15\n", "assist.lag_s", "-0.15"),
+        ('[assist]\ngain_form = "printed"\n', "assist.gain_form", "'printed'"),
+        ('[assist]\ncondition = "haptic"\n', "assist.condition", "'haptic'"),
+        ('[road]\ntraffic_side = "middle"\n', "road.traffic_side", "'middle'"),
+        ("[road]\nn_lanes = 0\n", "road.n_lanes", "0"),
+    ],
+)
+def test_bad_files_name_the_field_and_the_value(tmp_path, text, field, value):
+    with pytest.raises(ConfigError) as info:
+        load_config(write(tmp_path, text))
+    message = str(info.value)
+    assert field in message
+    assert value in message
+
+
+def test_out_of_range_message_says_what_is_allowed(tmp_path):
+    with pytest.raises(ConfigError, match=r"lag_s.*-0\.15.*gt 0"):
+        load_config(write(tmp_path, "[assist]\nlag_s = -0.15\n"))
+    with pytest.raises(ConfigError, match=r"gain_form.*'smooth' or 'paper-literal'"):
+        load_config(write(tmp_path, '[assist]\ngain_form = "printed"\n'))
+    with pytest.raises(ConfigError, match=r"window_s = 0\.0005 is shorter than one step.*dt_s = 0\.001"):
+        load_config(write(tmp_path, "[estimator]\nwindow_s = 0.0005\n"))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="config.py _Frozen.model_config is lax: a quoted number or a boolean is coerced instead of being "
+    "rejected as a wrong type (speed_kph = true becomes 1 km/h, n_lanes = true one lane); needs strict=True",
+)
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ('[vehicle]\nspeed_kph = "60"\n', "vehicle.speed_kph"),
+        ("[vehicle]\nspeed_kph = true\n", "vehicle.speed_kph"),
+        ("[road]\nn_lanes = true\n", "road.n_lanes"),
+        ('[road]\nn_lanes = "3"\n', "road.n_lanes"),
+        ("[road]\nn_lanes = 2.0\n", "road.n_lanes"),
+    ],
+)
+def test_wrong_types_are_not_coerced(tmp_path, text, field):
+    with pytest.raises(ConfigError, match=field):
+        load_config(write(tmp_path, text))
+
+
+def test_integers_are_accepted_for_floats(tmp_path):
+    s = load_config(write(tmp_path, "[vehicle]\nspeed_kph = 100\n[assist]\nk0_nm_per_m = 1\n"))
+    assert s.vehicle.speed_kph == 100.0 and s.assist.k0_nm_per_m == 1.0
+
+
+def test_window_of_exactly_one_step_is_accepted():
+    s = settings_from_dict({"estimator": {"window_s": 0.001}})
+    assert s.estimator.window_s == s.sim.dt_s
+
+
+def test_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_config(tmp_path / "nope.toml")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(write(tmp_path, "[assist\nk0 = 1\n"))
+
+
+def test_config_error_is_a_value_error():
+    assert issubclass(ConfigError, ValueError)
+
+
+def test_settings_are_frozen():
+    s = Settings()
+    with pytest.raises(pydantic.ValidationError):
+        s.assist.k0_nm_per_m = 1.0
+    with pytest.raises(pydantic.ValidationError):
+        s.assist = s.assist
+    with pytest.raises(pydantic.ValidationError):
+        s.estimator.window_s = 0.2
+    assert s.assist.k0_nm_per_m == 0.5
+
+
+def test_settings_are_hashable_and_compare_by_value():
+    assert Settings() == Settings()
+    assert hash(Settings().assist) == hash(Settings().assist)
+
+
+def test_with_condition_returns_a_copy():
+    s = Settings()
+    t = s.with_condition("none")
+    assert t.assist.condition == "none"
+    assert s.assist.condition == "gain_tuned"
+    assert t.assist.k0_nm_per_m == s.assist.k0_nm_per_m
+
+
+def test_settings_from_dict_rejects_like_load_config():
+    with pytest.raises(ConfigError, match=r"assist\.lag_s"):
+        settings_from_dict({"assist": {"lag_s": 0}})
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="config.py Settings.with_condition uses model_copy(update=...), which skips validation: an "
+    "unknown condition is accepted and only fails later as a KeyError in sim.params.pack_params",
+)
+def test_with_condition_validates_the_condition():
+    with pytest.raises(ConfigError, match=r"assist\.condition.*'haptic'"):
+        Settings().with_condition("haptic")

@@ -117,11 +117,6 @@ def test_out_of_range_message_says_what_is_allowed(tmp_path):
         load_config(write(tmp_path, "[estimator]\nwindow_s = 0.0005\n"))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="config.py _Frozen.model_config is lax: a quoted number or a boolean is coerced instead of being "
-    "rejected as a wrong type (speed_kph = true becomes 1 km/h, n_lanes = true one lane); needs strict=True",
-)
 @pytest.mark.parametrize(
     ("text", "field"),
     [
@@ -187,11 +182,6 @@ def test_settings_from_dict_rejects_like_load_config():
         settings_from_dict({"assist": {"lag_s": 0}})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="config.py Settings.with_condition uses model_copy(update=...), which skips validation: an "
-    "unknown condition is accepted and only fails later as a KeyError in sim.params.pack_params",
-)
 def test_with_condition_validates_the_condition():
     with pytest.raises(ConfigError, match=r"assist\.condition.*'haptic'"):
         Settings().with_condition("haptic")

@@ -23,7 +23,7 @@ class ConfigError(ValueError):
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, strict=True)
 
 
 class VehicleConfig(_Frozen):
@@ -127,17 +127,19 @@ class DriverPopulationConfig(_Frozen):
 
     preview_s: Distribution = _dist(1.2, 0.1, 0.8, 2.0)
     delay_s: Distribution = _dist(0.2, 0.02, 0.1, 0.35)
-    steer_gain: Distribution = _dist(1.0, 0.1, 0.6, 1.5)
+    steer_gain: Distribution = _dist(0.6, 0.1, 0.2, 1.2)
+    ff_gain: Distribution = _dist(1.0, 0.1, 0.0, 1.5)
     wander_m: Distribution = _dist(0.33, 0.08, 0.05, 0.8)
     wander_tau_s: Distribution = _dist(4.0, 1.0, 1.0, 10.0)
     activation_s: Distribution = _dist(0.1, 0.01, 0.05, 0.2)
     k_arm_nm_per_rad: Distribution = _dist(4.0, 1.0, 1.0, 15.0)
+    lc_stiffening: Distribution = _dist(3.0, 0.5, 1.0, 6.0)
     sat_comp: Distribution = _dist(0.9, 0.1, 0.3, 1.3)
     motor_noise_nm: Distribution = _dist(0.05, 0.015, 0.0, 0.3)
     motor_noise_tau_s: Distribution = _dist(0.15, 0.0, 0.15, 0.15)
     arm_inertia_kgm2: Distribution = _dist(0.06, 0.01, 0.01, 0.2)
     arm_damping_nms_per_rad: Distribution = _dist(0.5, 0.1, 0.05, 2.0)
-    lc_duration_s: Distribution = _dist(4.5, 0.7, 2.5, 8.0)
+    lc_duration_s: Distribution = _dist(4.6, 0.5, 3.5, 7.0)
     start_gap_m: Distribution = _dist(45.0, 8.0, 20.0, 75.0)
     start_ttc_s: Distribution = _dist(7.0, 1.0, 3.0, 15.0)
     return_gap_m: Distribution = _dist(20.0, 5.0, 8.0, 40.0)
@@ -165,8 +167,10 @@ class Settings(_Frozen):
         return self
 
     def with_condition(self, condition: str) -> Settings:
-        """These settings with the assist condition replaced."""
-        return self.model_copy(update={"assist": self.assist.model_copy(update={"condition": condition})})
+        """These settings with the assist condition replaced (validated like any other value)."""
+        data = self.model_dump()
+        data["assist"]["condition"] = condition
+        return settings_from_dict(data)
 
 
 def _describe(err: ValidationError) -> str:
@@ -180,8 +184,6 @@ def _describe(err: ValidationError) -> str:
     ctx = first.get("ctx") or {}
     bounds = ", ".join(f"{k} {v}" for k, v in ctx.items() if k in ("gt", "ge", "lt", "le"))
     allowed = f" (allowed: {bounds})" if bounds else ""
-    if kind == "literal_error":
-        allowed = f" (allowed: {ctx.get('expected')})"
     msg = first["msg"].removeprefix("Value error, ")
     return f"setting '{where}' = {value!r} is invalid: {msg}{allowed}"
 

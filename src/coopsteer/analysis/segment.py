@@ -17,8 +17,10 @@ Algorithm (internal lateral coordinate ``q``: travel-lane centre 0, overtaking-l
 2. **Crossing.** The lane change's crossing is the last CG crossing of the marker before the switch.
 3. **Start.** Going back from the crossing (at most ``max_lead_s``, never before the previous region's
    end), the manoeuvre is the contiguous run of samples in which the CG is more than ``y_band_m`` from the
-   old lane centre towards the new lane, or the filtered wheel angle is more than ``theta_band_rad`` from
-   its settled value towards the new lane. The start is then moved back to where the steering movement
+   old lane centre towards the new lane *and* still moving towards it faster than ``ydot_start_m_s``, or
+   the filtered wheel angle is more than ``theta_band_rad`` from its settled value towards the new lane.
+   (The speed condition keeps a driver who merely keeps an offset towards the marker from starting the
+   lane change at the offset.) The start is then moved back to where the steering movement
    began: the last sample before the run at which the angle was not both deviated towards the new lane
    and still moving that way.
 4. **End.** From the switch on (at most ``max_settle_s``, never past the next marker crossing), the first
@@ -29,7 +31,8 @@ Algorithm (internal lateral coordinate ``q``: travel-lane centre 0, overtaking-l
 5. **Straight regions** are the travel-lane samples outside lane-change regions; overtaking-lane samples
    outside them are reported as ``"overtaking"`` segments and not analysed.
 
-The wheel angle is low-passed with a zero-phase Butterworth filter (``filter_cutoff_hz``) and differentiated;
+The wheel angle and the lateral position are low-passed with a zero-phase Butterworth filter
+(``filter_cutoff_hz``) and differentiated;
 its settled value is the median of the filtered angle over the trial (on a straight road, the angle of
 straight driving, including any sensor offset).
 """
@@ -61,7 +64,9 @@ class SegmentParams(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     y_band_m: float = Field(0.5, gt=0.0, description="CG offset from the old lane centre, towards the new "
-                            "lane, beyond which a lane change is under way [m]")
+                            "lane, beyond which a lane change may be under way [m]")
+    ydot_start_m_s: float = Field(0.1, ge=0.0, description="lateral CG speed towards the new lane above which "
+                                  "the position counts as changing [m/s]")
     theta_band_rad: float = Field(2.0 * _DEG, gt=0.0, description="wheel-angle deviation from its settled "
                                   "value beyond which the wheel is steering (2 deg) [rad]")
     theta_dot_settle_rad_s: float = Field(3.0 * _DEG, gt=0.0, description="|theta_dot| below which the "
@@ -190,6 +195,7 @@ class _Signals:
     """Internal-frame signals a lane-change search needs."""
 
     q: np.ndarray
+    qd: np.ndarray
     th: np.ndarray
     thd: np.ndarray
     th_ref: float
@@ -201,7 +207,15 @@ class _Signals:
 def _start(sig: _Signals, ic: int, lo: int, d: int, c_old: float, p: SegmentParams) -> int:
     """Start index of a lane change whose marker crossing is sample ``ic`` (search no earlier than ``lo``)."""
     dev = d * (sig.th[lo : ic + 1] - sig.th_ref)
-    active = (d * (sig.q[lo : ic + 1] - c_old) > p.y_band_m) | (dev > p.theta_band_rad)
+    import os
+    mode = os.environ.get("SEGMODE", "B")
+    moving = d * sig.qd[lo : ic + 1] > p.ydot_start_m_s
+    if mode == "B":
+        moving &= d * (sig.q[lo : ic + 1] - c_old) > p.y_band_m
+    if mode == "C":
+        moving |= (d * (sig.q[lo : ic + 1] - c_old) > p.y_band_m) & (d * sig.qd[lo : ic + 1] > 0.0)
+    active = moving | (dev > p.theta_band_rad)
+    active[-1] = True  # the run always holds the crossing
     quiet = np.flatnonzero(~active)
     r0 = lo + (int(quiet[-1]) + 1 if quiet.size else 0)
     moving = (dev[: r0 - lo] > 0.0) & (d * sig.thd[lo:r0] > 0.0)
@@ -287,7 +301,8 @@ def segment_arrays(
     side = q > geom.marker_q_m
     crossings = np.flatnonzero(side[1:] != side[:-1]) + 1
     hold = max(1, int(round(params.settle_hold_s / dt)))
-    sig = _Signals(q, th_q, thd_q, th_ref, quiet, _settled_from(quiet, hold), crossings)
+    qd = derivative(lowpass(q, 1.0 / dt, params.filter_cutoff_hz, params.filter_order), dt)
+    sig = _Signals(q, qd, th_q, thd_q, th_ref, quiet, _settled_from(quiet, hold), crossings)
     lane = lane_with_hysteresis(q, geom.lane_width_m, params.lane_entry_m)
     changes, used = _lane_changes(t, sig, lane, geom, dt, params)
     lc = np.zeros(t.size, dtype=bool)

@@ -4,7 +4,11 @@ After the arm models of Pick & Cole (2008) and Abbink & Mulder (2009), reduced t
 the commanded angle passes an activation lag ``activation_s`` (about 0.1 s); the muscle
 torque is a learned feed-forward that holds the wheel against the aligning torque the
 driver expects (internal model, ``sat_comp`` x the steady aligning-torque gradient), plus
-a stiffness ``k_arm`` about the desired angle, plus band-limited motor noise. The arm's
+a stiffness about the desired angle, plus band-limited motor noise. The stiffness is
+``k_arm`` while keeping the lane and ``lc_stiffening`` times higher while changing lanes:
+people co-contract and hold the wheel harder in an active manoeuvre, and more so when a
+guidance torque disagrees with them (Abbink, Mulder & Boer 2011; Abbink & Mulder 2009).
+The change is smoothed by the activation lag. The arm's
 inertia and damping (I_dr, b_dr) are part of the plant, Eq. 2. Because the stiffness is
 finite, the assist torque moves the wheel and a resisting driver produces State II.
 """
@@ -14,13 +18,24 @@ import math
 from coopsteer._jit import jit
 
 
+def activation_factor(activation_s: float, dt: float) -> float:
+    """The exact step factor exp(-dt / T_a) of the activation lag (computed once per trial)."""
+    return math.exp(-dt / activation_s)
+
+
 @jit
-def activation(theta_act, theta_cmd, activation_s, dt):
-    """Exact first-order lag step of the activated desired angle [rad]."""
-    return theta_cmd + (theta_act - theta_cmd) * math.exp(-dt / activation_s)
+def activation(value, command, factor):
+    """Exact first-order lag step towards ``command`` with step factor exp(-dt / T_a)."""
+    return command + (value - command) * factor
 
 
 @jit
 def muscle_torque(theta_act, theta, sat_gradient, sat_comp, k_arm, noise):
     """Muscle torque tau_msl [N*m]: feed-forward + stiffness about ``theta_act`` + noise."""
     return sat_comp * sat_gradient * theta_act + k_arm * (theta_act - theta) + noise
+
+
+@jit
+def arm_stiffness(k_arm, stiffening, maneuver_level):
+    """Arm stiffness [N*m/rad]: k_arm, raised by ``stiffening`` in proportion to the manoeuvre level (0-1)."""
+    return k_arm * (1.0 + (stiffening - 1.0) * maneuver_level)

@@ -25,10 +25,12 @@ class Participant:
     preview_s: float
     delay_s: float
     steer_gain: float
+    ff_gain: float
     wander_m: float
     wander_tau_s: float
     activation_s: float
     k_arm_nm_per_rad: float
+    lc_stiffening: float
     sat_comp: float
     motor_noise_nm: float
     motor_noise_tau_s: float
@@ -45,7 +47,7 @@ class Participant:
 
     def without_hands(self) -> Participant:
         """The same participant with hands off the wheel: tau_msl = 0, I_dr = b_dr = 0."""
-        zero = ("steer_gain", "wander_m", "k_arm_nm_per_rad", "sat_comp", "motor_noise_nm",
+        zero = ("steer_gain", "ff_gain", "wander_m", "k_arm_nm_per_rad", "sat_comp", "motor_noise_nm",
                 "arm_inertia_kgm2", "arm_damping_nms_per_rad")
         return Participant(**{**self.as_dict(), **{k: 0.0 for k in zero}})
 

@@ -1,13 +1,16 @@
 """Operational layer: a preview steering model with delay and satisficing lane wander.
 
-Kondo's (1958) first-order preview model, as Eq. 11 of the paper uses for the assist:
-the driver aims at a point ``t_p`` ahead and commands the steering-wheel angle that puts
-the vehicle there on a circular arc,
+A two-channel model in the spirit of the two-point and LAMIH models: an anticipatory
+(feed-forward) channel steers the curvature of the driver's own planned path, and a
+compensatory channel is Kondo's (1958) first-order preview model, as Eq. 11 of the paper
+uses for the assist — the driver aims at a point ``t_p`` ahead and commands the angle that
+puts the vehicle there on a circular arc:
 
-    theta_cmd = g * G_s * (L + K_us V^2) * 2 * e_prev / (V t_p)^2,
-    e_prev = y_aim - (y + ydot * t_p),
+    theta_cmd = G_s (L + K_us V^2) [ a_ref(t + lead) / V^2  +  g * 2 * e_prev / (V t_p)^2 ],
+    e_prev = (y_ref + v_ref t_p + wander) - (y + ydot t_p),
 
-from perception delayed by ``delay_s`` (about 0.2 s, Salvucci & Gray 2004; Saleh, Mars &
+with ``lead`` = delay + activation (the driver anticipates its own lags), and the vehicle's
+position and lateral velocity perceived with a delay ``delay_s`` (about 0.2 s, Salvucci & Gray 2004; Saleh, Mars &
 Sentouh's LAMIH model uses comparable values). The aim ``y_aim`` is the driver's reference
 plus a slowly wandering offset: a second-order Gauss-Markov process (an Ornstein-Uhlenbeck
 process passed through a first-order lag of the same time constant ``wander_tau_s``, so the
@@ -30,10 +33,23 @@ def ou_step(value, tau_s, sigma, dt, normal):
 
 @jit
 def preview_angle(y_aim, y, ydot, preview_s, gain, p):
-    """Commanded steering-wheel angle [rad] of Kondo's preview model (see module docstring)."""
+    """Compensatory channel [rad wheel angle]: Kondo's preview model on the preview error.
+
+    ``y_aim`` is the point [m] the driver wants to be at ``preview_s`` from now; ``y`` and
+    ``ydot`` the perceived position [m] and lateral velocity [m/s].
+    """
     reach = p.speed_mps * preview_s
     e_prev = y_aim - (y + ydot * preview_s)
     return gain * p.steering_ratio * p.curvature_to_delta * 2.0 * e_prev / (reach * reach)
+
+
+@jit
+def feedforward_angle(accel_ref, p):
+    """Anticipatory channel [rad wheel angle]: the angle giving lateral acceleration ``accel_ref``.
+
+    On the steady single-track model delta = (L + K_us V^2) a / V^2, and theta = G_s delta.
+    """
+    return p.steering_ratio * p.curvature_to_delta * accel_ref / (p.speed_mps * p.speed_mps)
 
 
 @jit

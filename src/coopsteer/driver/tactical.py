@@ -28,9 +28,23 @@ def min_jerk(s):
 
 
 @jit
+def min_jerk_rates(s):
+    """First and second derivatives of :func:`min_jerk` with respect to s (0 outside [0, 1])."""
+    if s <= 0.0 or s >= 1.0:
+        return 0.0, 0.0
+    return 30.0 * s * s * (1.0 - s) * (1.0 - s), 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
+
+
+@jit
 def reference_at(t, t0, y_from, y_to, duration_s):
-    """The driver's lateral reference [m] at time ``t`` of a lane change begun at ``t0``."""
-    return y_from + (y_to - y_from) * min_jerk((t - t0) / duration_s)
+    """The driver's lateral reference at time ``t`` of a lane change begun at ``t0``.
+
+    Returns position [m], velocity [m/s] and acceleration [m/s^2] of the minimum-jerk path.
+    """
+    span = y_to - y_from
+    s = (t - t0) / duration_s
+    d1, d2 = min_jerk_rates(s)
+    return y_from + span * min_jerk(s), span * d1 / duration_s, span * d2 / (duration_s * duration_s)
 
 
 @jit

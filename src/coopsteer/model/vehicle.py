@@ -61,16 +61,17 @@ def lateral_velocity(psi, vy, speed_mps):
 def integrate_vehicle(x, y, psi, vy, r, f_yf, f_yr, p, dt):
     """Semi-implicit Euler step of the single-track model over ``dt`` [s].
 
-    Returns the new ``(x, y, psi, vy, r)``; velocities are updated first and the new ones
-    move the pose, which keeps the steady-state of the continuous model exactly.
+    Returns the new ``(x, y, psi, vy, r, ydot)``, ``ydot`` the new road-frame lateral velocity;
+    velocities are updated first and the new ones move the pose, which keeps the steady state
+    of the continuous model exactly.
     """
     v = p.speed_mps
     vy_new = vy + dt * ((f_yf + f_yr) / p.mass_kg - v * r)
     r_new = r + dt * (p.lf_m * f_yf - p.lr_m * f_yr) / p.yaw_inertia
     psi_new = psi + dt * r_new
-    x_new = x + dt * (v * math.cos(psi_new) - vy_new * math.sin(psi_new))
-    y_new = y + dt * lateral_velocity(psi_new, vy_new, v)
-    return x_new, y_new, psi_new, vy_new, r_new
+    c, s = math.cos(psi_new), math.sin(psi_new)
+    ydot = v * s + vy_new * c
+    return x + dt * (v * c - vy_new * s), y + dt * ydot, psi_new, vy_new, r_new, ydot
 
 
 def understeer_gradient(mass_kg, lf_m, lr_m, cf, cr):

@@ -91,6 +91,19 @@ def write_parquet(frame: pd.DataFrame, path: str | os.PathLike, meta: dict) -> P
     return path
 
 
+def read_log(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
+    """Read a trial log from Parquet (with metadata) or CSV (schema column names, no metadata)."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        if not path.exists():
+            raise LogError(f"log file {path} does not exist")
+        try:
+            return pd.read_csv(path), {}
+        except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:
+            raise LogError(f"{path} is not a readable CSV log ({exc})") from None
+    return read_parquet(path)
+
+
 def read_parquet(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
     """Read a trial log and its metadata; missing schema columns raise :class:`LogError`."""
     path = Path(path)

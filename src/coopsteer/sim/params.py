@@ -15,6 +15,7 @@ from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.gain import GAIN_FORMS
 from coopsteer.assist.lkas import lag_factor
 from coopsteer.config import Settings
+from coopsteer.driver.neuromuscular import activation_factor
 from coopsteer.driver.population import Participant
 from coopsteer.estimation.cooperative import window_length
 from coopsteer.model.road import side_sign
@@ -32,8 +33,8 @@ _FLOAT_PARAMS = (
     "steering_ratio", "trail_m", "feel_factor", "viscosity", "i_str", "b_str", "curvature_to_delta",
     "sat_gradient", "lane_width", "side", "gamma1_sq", "gamma2_sq", "tau_c_noise", "ydot_noise", "k0", "a",
     "b", "lag_a", "preview_distance", "delta_sq", "tlc_threshold", "max_torque", "dt", "driver_dt",
-    "visibility", "settle_s", "d_preview_s", "d_gain", "d_wander_m", "d_wander_tau_s", "d_activation_s",
-    "d_k_arm", "d_sat_comp", "d_noise_nm", "d_noise_tau_s", "d_i_arm", "d_b_arm", "d_lc_duration_s",
+    "visibility", "settle_s", "d_act_a", "d_delay_s", "d_lead_s", "d_ff_gain", "d_preview_s", "d_gain", "d_wander_m", "d_wander_tau_s", "d_activation_s",
+    "d_k_arm", "d_lc_stiffening", "d_sat_comp", "d_noise_nm", "d_noise_tau_s", "d_i_arm", "d_b_arm", "d_lc_duration_s",
     "d_start_gap_m", "d_start_ttc_s", "d_return_gap_m", "d_ahead_clear_m",
 )
 PARAMS_DTYPE = np.dtype([(n, "i8") for n in _INT_PARAMS] + [(n, "f8") for n in _FLOAT_PARAMS])
@@ -44,7 +45,7 @@ _INT_STATE = ("k", "c_pos", "c_count", "das_pos", "das_count", "msl_pos", "msl_c
 _FLOAT_STATE = (
     "t", "x", "y", "psi", "vy", "r", "ydot", "theta", "theta_dot", "theta_ddot", "tau_c", "tau_msl",
     "tau_das", "tau_v", "f_yf", "c_total", "das_total", "msl_total", "w_c", "w_das", "w_msl", "K", "y_d", "e",
-    "tlc", "lc_t0", "lc_from", "lc_to", "y_ref", "wander_raw", "wander", "noise_held", "noise_act", "theta_cmd",
+    "tlc", "lc_t0", "lc_from", "lc_to", "y_ref", "wander_raw", "wander", "noise_held", "noise_act", "cocontraction", "theta_cmd",
     "theta_act", "gap_ahead", "gap_beside", "drv_gap", "drv_closing", "ret_behind", "ret_ahead",
     "passed_t", "hand_tau", "meas_theta", "meas_theta_dot", "meas_tau_c",
 )
@@ -73,12 +74,13 @@ def pack_params(settings: Settings, participant: Participant, scenario: Scenario
     duration = scenario.max_duration_s if duration_s is None else duration_s
     load_f = v.mass_kg * GRAVITY_MPS2 * v.lr_m / v.wheelbase_m
     pr = participant
+    d_delay_n = max(0, int(round(pr.delay_s / driver_dt)))
     values = dict(
         saturating=int(v.tyre == "saturating"), n_lanes=rd.n_lanes,
         n_window=window_length(es.window_s, sim.dt_s), condition=CONDITION_CODES[asst.condition],
         literal=GAIN_FORMS[asst.gain_form], log_every=sim.log_every, driver_every=driver_every,
         max_steps=int(math.ceil(duration / sim.dt_s)), hand_source=hand_source,
-        d_delay_n=max(0, int(round(pr.delay_s / driver_dt))),
+        d_delay_n=d_delay_n,
         speed_mps=v.speed_mps, mass_kg=v.mass_kg, yaw_inertia=v.yaw_inertia_kgm2, lf_m=v.lf_m, lr_m=v.lr_m,
         cf=v.cf_n_per_rad, cr=v.cr_n_per_rad, fyf_max=v.friction_coefficient * load_f,
         fyr_max=v.friction_coefficient * (v.mass_kg * GRAVITY_MPS2 - load_f),
@@ -92,7 +94,8 @@ def pack_params(settings: Settings, participant: Participant, scenario: Scenario
         tlc_threshold=asst.tlc_threshold_s, max_torque=asst.max_torque_nm, dt=sim.dt_s, driver_dt=driver_dt,
         visibility=scenario.visibility_m, settle_s=scenario.settle_s,
         d_preview_s=pr.preview_s, d_gain=pr.steer_gain, d_wander_m=pr.wander_m, d_wander_tau_s=pr.wander_tau_s,
-        d_activation_s=pr.activation_s, d_k_arm=pr.k_arm_nm_per_rad, d_sat_comp=pr.sat_comp,
+        d_delay_s=d_delay_n * driver_dt, d_lead_s=pr.delay_s + pr.activation_s, d_ff_gain=pr.ff_gain,
+        d_act_a=activation_factor(pr.activation_s, sim.dt_s), d_activation_s=pr.activation_s, d_k_arm=pr.k_arm_nm_per_rad, d_lc_stiffening=pr.lc_stiffening, d_sat_comp=pr.sat_comp,
         d_noise_nm=pr.motor_noise_nm, d_noise_tau_s=pr.motor_noise_tau_s, d_i_arm=pr.arm_inertia_kgm2,
         d_b_arm=pr.arm_damping_nms_per_rad, d_lc_duration_s=pr.lc_duration_s, d_start_gap_m=pr.start_gap_m,
         d_start_ttc_s=pr.start_ttc_s, d_return_gap_m=pr.return_gap_m, d_ahead_clear_m=pr.ahead_clear_m,

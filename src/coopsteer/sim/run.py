@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -163,12 +164,20 @@ class TrialResult:
         return bool(self.meta.get("completed"))
 
 
+def records(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The structured arrays as the step wants them: as they are when compiled, and as
+    ``np.recarray`` views (attribute access to fields) when numba is disabled."""
+    if numba.config.DISABLE_JIT:
+        return tuple(a.view(np.recarray) for a in arrays)
+    return arrays
+
+
 def run_trial(trial: Trial) -> TrialResult:
     """Simulate ``trial`` to its end through the compiled step."""
     p = trial.params[0]
     log = np.zeros(int(p["max_steps"]) // int(p["log_every"]) + 2, dtype=LOG_DTYPE)
-    n = simulate(trial.state, trial.params, trial.traffic, trial.rings, trial.delay, trial.noise,
-                 trial.sensor, log)
+    state, params, traffic, rec_log = records(trial.state, trial.params, trial.traffic, log)
+    n = simulate(state, params, traffic, trial.rings, trial.delay, trial.noise, trial.sensor, rec_log)
     s = trial.state[0]
     meta = trial.metadata()
     meta.update(completed=bool(s["done"]), duration_s=float(s["t"]), collisions=int(s["n_collisions"]),

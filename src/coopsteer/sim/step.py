@@ -19,13 +19,13 @@ from coopsteer.assist.gain import gain_value
 from coopsteer.assist.lane_change import intent_switch
 from coopsteer.assist.lkas import limit, lkas_torque, preview_error
 from coopsteer.assist.tlc import approaching_marker, tlc_switch
-from coopsteer.driver.neuromuscular import activation, muscle_torque
-from coopsteer.driver.steering import ou_step, preview_angle, smooth_wander
+from coopsteer.driver.neuromuscular import activation, arm_stiffness, muscle_torque
+from coopsteer.driver.steering import feedforward_angle, ou_step, preview_angle, smooth_wander
 from coopsteer.driver.tactical import CHANGE, KEEP, may_return, reference_at, wants_to_overtake
 from coopsteer.estimation.cooperative import classify, pseudo_power, window_push
 from coopsteer.model.road import lane_center, lane_of
 from coopsteer.model.steering import contact_torque, integrate_wheel, wheel_acceleration
-from coopsteer.model.vehicle import aligning_torque, integrate_vehicle, lateral_velocity, tyre_forces
+from coopsteer.model.vehicle import aligning_torque, integrate_vehicle, tyre_forces
 from coopsteer.scenario.traffic import HOST_LENGTH_M, VEHICLE_WIDTH_M, vehicle_x
 
 NONE, GAIN_TUNED, TLC = 0, 1, 2
@@ -99,9 +99,13 @@ def driver_decide(s, p, delay, noise):
             start_lane_change(s, p, s.drv_lane - 1)
     elif s.t >= s.lc_t0 + p.d_lc_duration_s:
         s.mode = KEEP
+    accel_ahead = 0.0
     if s.mode == CHANGE:
-        s.y_ref = reference_at(s.t, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
-        aim = reference_at(s.t + p.d_preview_s, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
+        s.y_ref, _, _ = reference_at(s.t, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
+        _, _, accel_ahead = reference_at(s.t + p.d_lead_s, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
+        # the plan where the perceived (delayed) vehicle should be, extrapolated over the preview
+        y_then, v_then, _ = reference_at(s.t - p.d_delay_s, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
+        aim = y_then + v_then * p.d_preview_s
     else:
         s.y_ref = lane_center(s.drv_lane, p.lane_width, p.side)
         aim = s.y_ref
@@ -115,7 +119,8 @@ def driver_decide(s, p, delay, noise):
     s.wander_raw, s.wander = smooth_wander(s.wander_raw, s.wander, p.d_wander_tau_s, p.d_wander_m, p.driver_dt,
                                            noise[j, 0])
     s.noise_held = ou_step(s.noise_held, p.d_noise_tau_s, p.d_noise_nm, p.driver_dt, noise[j, 1])
-    s.theta_cmd = preview_angle(aim + s.wander, delay[old, 0], delay[old, 1], p.d_preview_s, p.d_gain, p)
+    s.theta_cmd = p.d_ff_gain * feedforward_angle(accel_ahead, p) + preview_angle(
+        aim + s.wander, delay[old, 0], delay[old, 1], p.d_preview_s, p.d_gain, p)
     s.tick += 1
 
 
@@ -126,9 +131,11 @@ def hand_torque(s, p):
         return s.hand_tau
     if p.hand_source == MEASURED_WHEEL:
         return math.nan
-    s.theta_act = activation(s.theta_act, s.theta_cmd, p.d_activation_s, p.dt)
-    s.noise_act = activation(s.noise_act, s.noise_held, p.d_activation_s, p.dt)
-    return muscle_torque(s.theta_act, s.theta, p.sat_gradient, p.d_sat_comp, p.d_k_arm, s.noise_act)
+    s.theta_act = activation(s.theta_act, s.theta_cmd, p.d_act_a)
+    s.noise_act = activation(s.noise_act, s.noise_held, p.d_act_a)
+    s.cocontraction = activation(s.cocontraction, 1.0 if s.mode == CHANGE else 0.0, p.d_act_a)
+    k_arm = arm_stiffness(p.d_k_arm, p.d_lc_stiffening, s.cocontraction)
+    return muscle_torque(s.theta_act, s.theta, p.sat_gradient, p.d_sat_comp, k_arm, s.noise_act)
 
 
 @jit
@@ -195,8 +202,7 @@ def integrate_vehicle_state(s, p):
     """Single-track vehicle over one step from the road-wheel angle theta / G_s."""
     f_yf, f_yr = tyre_forces(s.vy, s.r, s.theta / p.steering_ratio, p)
     s.f_yf = f_yf
-    s.x, s.y, s.psi, s.vy, s.r = integrate_vehicle(s.x, s.y, s.psi, s.vy, s.r, f_yf, f_yr, p, p.dt)
-    s.ydot = lateral_velocity(s.psi, s.vy, p.speed_mps)
+    s.x, s.y, s.psi, s.vy, s.r, s.ydot = integrate_vehicle(s.x, s.y, s.psi, s.vy, s.r, f_yf, f_yr, p, p.dt)
 
 
 @jit

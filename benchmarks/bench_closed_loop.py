@@ -1,0 +1,82 @@
+"""Throughput of the full closed loop (traffic, driver, estimator, assist, plant, logging).
+
+Run by hand: ``.venv/bin/python benchmarks/bench_closed_loop.py``. Reports
+
+* what the first process pays to compile (a fresh numba cache in a subprocess), and that a
+  second process with the cache pays (almost) nothing;
+* steps per second per core over a batch of Scenario B trials, warm, in this process;
+* the wall time of one Scenario B trial (about 450 s of driving), warm;
+* the first 30 s of that trial through the uncompiled step (``NUMBA_DISABLE_JIT=1``, in a
+  subprocess) and through the compiled one, as a ratio (the whole trial uncompiled would take
+  about five minutes).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ONE_TRIAL = """
+import json, sys, time
+t0 = time.perf_counter()
+from coopsteer.config import Settings
+from coopsteer.driver.population import sample
+from coopsteer.scenario import load_scenario
+from coopsteer.sim.run import Trial, run_trial
+t1 = time.perf_counter()
+trial = Trial(Settings(), sample(1, 2015)[0], load_scenario("B"), 2015, duration_s=float(sys.argv[1]))
+r = run_trial(trial)
+t2 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "trial_s": t2 - t1, "steps": r.meta["steps"]}))
+"""
+
+
+def subprocess_trial(env_extra: dict, duration_s: float = 800.0) -> dict:
+    env = {**os.environ, **env_extra}
+    out = subprocess.run([sys.executable, "-c", ONE_TRIAL, str(duration_s)], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as cache:
+        cold = subprocess_trial({"NUMBA_CACHE_DIR": cache})
+        warm_proc = subprocess_trial({"NUMBA_CACHE_DIR": cache})
+    print(f"first process (empty cache): {cold['trial_s']:.2f} s for compile + one B trial")
+    print(f"second process (cached):     {warm_proc['trial_s']:.3f} s for one B trial incl. cache load")
+
+    from coopsteer.config import Settings
+    from coopsteer.driver.population import sample
+    from coopsteer.scenario import load_scenario
+    from coopsteer.sim.run import Trial, run_batch, run_trial
+
+    scen = load_scenario("B")
+    people = sample(10, 2015)
+    run_trial(Trial(Settings(), people[0], scen, 1))  # warm up
+    trials = [Trial(Settings().with_condition(c), p, scen, 7) for p in people for c in ("none", "gain_tuned", "tlc")]
+    t0 = time.perf_counter()
+    results = run_batch(trials)
+    batch_s = time.perf_counter() - t0
+    steps = sum(r.meta["steps"] for r in results)
+    print(f"batch of {len(trials)} B trials: {steps:,} steps in {batch_s:.2f} s = {steps / batch_s / 1e6:.2f} M steps/s")
+
+    trial = Trial(Settings(), sample(1, 2015)[0], scen, 2015)
+    t0 = time.perf_counter()
+    r = run_trial(trial)
+    one_s = time.perf_counter() - t0
+    print(f"one B trial: {r.meta['duration_s']:.0f} s of driving, {r.meta['steps']:,} steps in {one_s * 1e3:.0f} ms")
+
+    short = Trial(Settings(), sample(1, 2015)[0], scen, 2015, duration_s=30.0)
+    t0 = time.perf_counter()
+    run_trial(short)
+    short_s = time.perf_counter() - t0
+    py = subprocess_trial({"NUMBA_DISABLE_JIT": "1"}, 30.0)
+    print(f"first 30 s of it: compiled {short_s * 1e3:.1f} ms, uncompiled {py['trial_s']:.1f} s "
+          f"-> compiled is {py['trial_s'] / short_s:.0f}x faster")
+
+
+if __name__ == "__main__":
+    main()

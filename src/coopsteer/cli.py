@@ -1,0 +1,165 @@
+"""The ``coopsteer`` command line: thin Typer commands over the library.
+
+Every command turns a known kind of bad input into one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from coopsteer.config import CONDITIONS, ConfigError, Settings, load_config
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Haptic shared control of steering based on cooperative status (JHRI 2015).")
+
+
+class UserError(Exception):
+    """A mistake in what the user asked for; reported in one line, exit code 2."""
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    from coopsteer.sim.log import LogError
+
+    errors: list[type[BaseException]] = [ConfigError, LogError, UserError, FileNotFoundError]
+    try:
+        from coopsteer.analysis import MetricsError
+
+        errors.append(MetricsError)
+    except ImportError:
+        pass
+    return tuple(errors)
+
+
+def reports_errors(func):
+    """Run a command; bad input becomes ``coopsteer: <message>`` on stderr and exit 2."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except _user_errors() as exc:
+            typer.echo(f"coopsteer: {exc}", err=True)
+            raise typer.Exit(2) from None
+
+    return wrapper
+
+
+def settings_from(path: Path | None) -> Settings:
+    return load_config(path) if path is not None else Settings()
+
+
+ConfigOpt = Annotated[Path | None, typer.Option("--config", "-c", help="settings TOML file")]
+
+
+@app.command()
+@reports_errors
+def run(
+    scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
+    condition: Annotated[str, typer.Option(help="none, gain_tuned or tlc")] = "gain_tuned",
+    participant: Annotated[int, typer.Option(help="participant number, 1-based, of the default population")] = 1,
+    seed: Annotated[int, typer.Option(help="seed of the population and of the trial's noise")] = 2015,
+    out: Annotated[Path, typer.Option(help="Parquet log to write")] = Path("run.parquet"),
+    plot: Annotated[Path | None, typer.Option(help="PNG of the Fig. 5-style time course")] = None,
+    config: ConfigOpt = None,
+):
+    """Simulate one trial and write its log (and optionally its figure)."""
+    from rich.console import Console
+
+    from coopsteer.driver.population import sample
+    from coopsteer.scenario import load_scenario
+    from coopsteer.sim.run import Trial, run_trial
+
+    if condition not in CONDITIONS:
+        raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
+    if participant < 1:
+        raise UserError(f"--participant {participant} must be 1 or more")
+    settings = settings_from(config).with_condition(condition)
+    scen = load_scenario(scenario)
+    person = sample(participant, seed, settings.driver)[participant - 1]
+    console = Console(stderr=True)
+    with console.status("compiling and simulating (the first run compiles, later ones are cached)"):
+        result = run_trial(Trial(settings, person, scen, seed))
+    result.save(out)
+    if plot is not None:
+        result.plot(plot)
+    m = result.meta
+    console.print(f"{scen.name} {person.id} {condition}: {m['duration_s']:.1f} s, {m['lane_changes']} lane "
+                  f"changes, {m['collisions']} collision samples, completed={m['completed']} -> {out}")
+
+
+@app.command()
+@reports_errors
+def study(
+    out: Annotated[Path, typer.Option(help="study folder to write (resumed if it holds this study)")] = Path(
+        "results"),
+    participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
+    seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
+    scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    config: ConfigOpt = None,
+):
+    """Run the virtual user study and write its folder: logs, metrics, Table 2, figures, report."""
+    from coopsteer.study.conduct import StudyPlan, run_study
+    from coopsteer.study.report import build_outputs
+
+    if participants < 1:
+        raise UserError(f"--participants {participants} must be 1 or more")
+    names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
+    if not names:
+        raise UserError("--scenarios is empty; give e.g. A,B")
+    plan = StudyPlan(settings_from(config), names, participants, seed)
+    summary = run_study(out, plan)
+    report = build_outputs(out)
+    typer.echo(f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
+               f"done). Report: {report.resolve()}")
+
+
+@app.command()
+@reports_errors
+def metrics(
+    logs: Annotated[list[Path], typer.Argument(help="trial logs (Parquet or CSV in the log schema)")],
+    out: Annotated[Path | None, typer.Option(help="CSV to write; printed when omitted")] = None,
+):
+    """Segment and score your own logs with the paper's metrics (one row per log)."""
+    import pandas as pd
+
+    from coopsteer.analysis import metrics as score
+    from coopsteer.sim.log import read_log
+
+    rows = []
+    for path in logs:
+        frame, meta = read_log(path)
+        road = meta.get("settings", {}).get("road", {})
+        row = score(frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left"))
+        row.insert(0, "log", str(path))
+        rows.append(row)
+    table = pd.concat(rows, ignore_index=True)
+    if out is None:
+        typer.echo(table.to_string(index=False))
+    else:
+        table.to_csv(out, index=False)
+        typer.echo(f"wrote {out}")
+
+
+def _register_realtime() -> None:
+    try:
+        from coopsteer.realtime.commands import drive, wheel_app
+    except ImportError:
+        return
+    app.command()(reports_errors(drive))
+    app.add_typer(wheel_app, name="wheel", help="force-feedback wheel tools")
+
+
+_register_realtime()
+
+
+def main() -> None:  # pragma: no cover - console entry
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,238 @@
+"""A force-feedback wheel through SDL2: angle from a joystick axis, torque by a constant force.
+
+Consumer wheels (Logitech, Thrustmaster, Fanatec...) have no torque sensor, so the hand
+torque tau_c is estimated by :class:`coopsteer.realtime.observer.WheelObserver` from the
+angle and the commanded motor torque, with the wheel's inertia, damping, dry friction and
+latency identified by ``coopsteer wheel calibrate`` (the ``[sdl]`` table of the rig file).
+
+The motor is one SDL haptic *constant-force* effect of infinite length, started once and
+updated every tick with the new level (``level = ffb_sign * tau / full_scale_nm * 32767``);
+SDL's autocentre is switched off so that only our torque acts. Zero torque is level 0 and
+then stopping the effect.
+
+The haptic part is behind :class:`SdlHaptic` so that a test can put a simulated wheel
+(:class:`coopsteer.realtime.devices.simulated.SimulatedHaptic`) behind a virtual SDL
+joystick in its place.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from coopsteer.realtime import sdl as _sdl
+from coopsteer.realtime.config import SdlWheelConfig
+from coopsteer.realtime.devices.base import Device, DeviceError, DeviceLost
+from coopsteer.realtime.observer import WheelObserver
+from coopsteer.sim.params import MEASURED_WHEEL
+
+LEVEL_MAX = 32767
+
+
+def torque_to_level(tau_nm: float, full_scale_nm: float, ffb_sign: int = 1) -> int:
+    """The constant-force level (-32767..32767) for a motor torque [N*m]."""
+    level = round(ffb_sign * tau_nm / full_scale_nm * LEVEL_MAX)
+    return int(min(max(level, -LEVEL_MAX), LEVEL_MAX))
+
+
+def constant_effect(level: int):
+    """An ``SDL_HapticEffect`` of type constant, infinite length, along the wheel's one axis."""
+    s = _sdl.sdl()
+    effect = s.SDL_HapticEffect()
+    effect.type = s.SDL_HAPTIC_CONSTANT
+    c = effect.constant
+    c.type = s.SDL_HAPTIC_CONSTANT
+    c.direction.type = s.SDL_HAPTIC_CARTESIAN
+    c.direction.dir[0] = 1
+    c.length = s.SDL_HAPTIC_INFINITY
+    c.delay = 0
+    c.level = int(level)
+    c.attack_length = c.fade_length = 0
+    c.attack_level = c.fade_level = 0
+    return effect
+
+
+def list_joysticks() -> list[dict]:
+    """The joysticks SDL sees: index, name, number of axes, whether it has force feedback."""
+    s = _sdl.sdl()
+    _sdl.start(s.SDL_INIT_JOYSTICK | s.SDL_INIT_HAPTIC)
+    out = []
+    for i in range(s.SDL_NumJoysticks()):
+        js = s.SDL_JoystickOpen(i)
+        if not js:
+            continue
+        out.append({"index": i, "name": (s.SDL_JoystickName(js) or b"?").decode(errors="replace"),
+                    "axes": s.SDL_JoystickNumAxes(js), "force_feedback": bool(s.SDL_JoystickIsHaptic(js) == 1)})
+        s.SDL_JoystickClose(js)
+    return out
+
+
+class SdlHaptic:
+    """The wheel's motor: one constant-force effect, updated with each new level."""
+
+    def __init__(self, joystick, name: str):
+        s = _sdl.sdl()
+        self._s = s
+        if s.SDL_JoystickIsHaptic(joystick) != 1:
+            raise DeviceError(f"SDL wheel '{name}' has no force feedback; use a force-feedback wheel, "
+                              "--device keyboard, or --device can for a rig")
+        self.h = s.SDL_HapticOpenFromJoystick(joystick)
+        if not self.h:
+            raise DeviceError(f"cannot open the force feedback of '{name}' ({_sdl.error()}); "
+                              "check the device permissions (/dev/input/event*)")
+        if not s.SDL_HapticQuery(self.h) & s.SDL_HAPTIC_CONSTANT:
+            s.SDL_HapticClose(self.h)
+            raise DeviceError(f"SDL wheel '{name}' has no constant-force effect; it cannot render torque")
+        features = s.SDL_HapticQuery(self.h)
+        if features & s.SDL_HAPTIC_AUTOCENTER:
+            s.SDL_HapticSetAutocenter(self.h, 0)
+        if features & s.SDL_HAPTIC_GAIN:
+            s.SDL_HapticSetGain(self.h, 100)
+        self.effect = constant_effect(0)
+        self.id = s.SDL_HapticNewEffect(self.h, self.effect)
+        if self.id < 0:
+            s.SDL_HapticClose(self.h)
+            raise DeviceError(f"'{name}' refused the constant-force effect ({_sdl.error()})")
+        self.level = 0
+        self.running = False
+
+    def play(self, level: int) -> None:
+        """Hold ``level`` from now on (starting the effect on first use)."""
+        s = self._s
+        if level != self.level:
+            self.effect.constant.level = level
+            if s.SDL_HapticUpdateEffect(self.h, self.id, self.effect) < 0:
+                raise DeviceLost(f"force feedback update failed ({_sdl.error()})")
+            self.level = level
+        if not self.running:
+            if s.SDL_HapticRunEffect(self.h, self.id, 1) < 0:
+                raise DeviceLost(f"force feedback start failed ({_sdl.error()})")
+            self.running = True
+
+    def stop(self) -> None:
+        s = self._s
+        self.effect.constant.level = 0
+        s.SDL_HapticUpdateEffect(self.h, self.id, self.effect)
+        s.SDL_HapticStopEffect(self.h, self.id)
+        self.level = 0
+        self.running = False
+
+    def close(self) -> None:
+        s = self._s
+        s.SDL_HapticStopAll(self.h)
+        s.SDL_HapticDestroyEffect(self.h, self.id)
+        s.SDL_HapticClose(self.h)
+
+
+class SdlWheel(Device):
+    """A force-feedback wheel: ``MEASURED_WHEEL`` with tau_c from the observer.
+
+    Parameters
+    ----------
+    cfg:
+        The ``[sdl]`` table of the rig settings.
+    dt:
+        Loop period [s].
+    haptic_factory:
+        ``(joystick, name) -> haptic`` with ``play(level)``, ``stop()``, ``close()``;
+        :class:`SdlHaptic` by default.
+    """
+
+    name = "sdl"
+    hand_source = MEASURED_WHEEL
+    has_motor = True
+
+    def __init__(self, cfg: SdlWheelConfig, dt: float, haptic_factory: Callable | None = None):
+        super().__init__()
+        self.cfg = cfg
+        self.dt = dt
+        self.haptic_factory = haptic_factory or SdlHaptic
+        self.quantum = math.radians(cfg.range_deg) / 65535.0
+        self.js = None
+        self.haptic = None
+        self.joystick_name = ""
+        self.observer = WheelObserver(cfg.inertia_kgm2, cfg.damping_nms_per_rad, dt, self.quantum,
+                                      cfg.hand_torque_noise, cfg.angle_noise_rad, cfg.coulomb_nm,
+                                      int(round(cfg.command_delay_ms * 1e-3 / dt)))
+
+    def _find(self) -> int:
+        found = list_joysticks()
+        if not found:
+            raise DeviceError("no SDL joystick or wheel found; connect the wheel (check `ls /dev/input`) "
+                              "or use --device keyboard")
+        names = ", ".join(f"{j['index']}: '{j['name']}'" for j in found)
+        if self.cfg.name:
+            for j in found:
+                if self.cfg.name.lower() in j["name"].lower():
+                    return j["index"]
+            raise DeviceError(f"no SDL wheel named like '{self.cfg.name}' (found {names}); fix --wheel or sdl.name")
+        if self.cfg.index >= len(found):
+            raise DeviceError(f"SDL wheel index {self.cfg.index} does not exist (found {names}); fix --wheel "
+                              "or sdl.index")
+        return self.cfg.index
+
+    def open(self) -> None:
+        s = _sdl.sdl()
+        index = self._find()
+        self.js = s.SDL_JoystickOpen(index)
+        if not self.js:
+            raise DeviceError(f"cannot open SDL joystick {index} ({_sdl.error()})")
+        self.joystick_name = (s.SDL_JoystickName(self.js) or b"?").decode(errors="replace")
+        n_axes = s.SDL_JoystickNumAxes(self.js)
+        if self.cfg.axis >= n_axes:
+            s.SDL_JoystickClose(self.js)
+            raise DeviceError(f"'{self.joystick_name}' has {n_axes} axes; sdl.axis = {self.cfg.axis} does not "
+                              f"exist (use 0 to {n_axes - 1})")
+        try:
+            self.haptic = self.haptic_factory(self.js, self.joystick_name)
+        except DeviceError:
+            s.SDL_JoystickClose(self.js)
+            raise
+        self.observer.reset(self.read_angle())
+
+    def read_angle(self) -> float:
+        """The wheel angle now [rad], left positive; :class:`DeviceLost` if it was unplugged."""
+        s = _sdl.sdl()
+        s.SDL_JoystickUpdate()
+        if not s.SDL_JoystickGetAttached(self.js):
+            raise DeviceLost(f"wheel '{self.joystick_name}' was disconnected")
+        return self.cfg.axis_sign * s.SDL_JoystickGetAxis(self.js, self.cfg.axis) * self.quantum
+
+    def initial_angle(self) -> float:
+        return self.read_angle()
+
+    def arm(self) -> None:
+        self.observer.reset(self.read_angle())
+        super().arm()
+
+    def sense(self, s) -> None:
+        theta = self.read_angle()
+        ob = self.observer
+        ob.update(self.last_command, theta)
+        s["meas_theta"] = theta
+        s["meas_theta_dot"] = ob.x[1]
+        s["meas_tau_c"] = ob.x[2]
+
+    def _send(self, tau_nm: float) -> None:
+        level = torque_to_level(tau_nm, self.cfg.full_scale_nm, self.cfg.ffb_sign)
+        if level == 0 and tau_nm == 0.0 and self._safe:
+            self.haptic.play(0)
+            self.haptic.stop()
+            return
+        self.haptic.play(level)
+
+    def play_raw(self, tau_nm: float) -> None:
+        """Command torque without the observer or the safe latch (calibration only)."""
+        self.haptic.play(torque_to_level(tau_nm, self.cfg.full_scale_nm, self.cfg.ffb_sign))
+
+    def _close(self) -> None:
+        s = _sdl.sdl()
+        if self.haptic is not None:
+            self.haptic.close()
+            self.haptic = None
+        if self.js is not None:
+            s.SDL_JoystickClose(self.js)
+            self.js = None
+
+    def describe(self) -> dict:
+        return super().describe() | {"wheel": self.joystick_name, "sdl": self.cfg.model_dump()}

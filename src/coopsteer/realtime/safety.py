@@ -1,0 +1,73 @@
+"""Motor torque limits and faults.
+
+:class:`TorqueLimiter` limits the commanded motor torque in size and rate (the per-device
+safe defaults are in :data:`coopsteer.realtime.config.SAFETY_DEFAULTS`). A :class:`Fault`
+is anything that must stop the drive at once: an exception anywhere, a loop stalled past its
+deadline, a lost device, a closed window, the stop key. On a fault the motor is commanded
+zero torque immediately (not rate limited) and the device refuses any further torque until
+it is armed again for the next drive (:class:`coopsteer.realtime.devices.base.Device`).
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from dataclasses import asdict, dataclass, field
+
+#: Fault kinds, each a reason to stop with zero torque.
+EXCEPTION, STALL, DEVICE_LOST, WINDOW_CLOSED, STOP_KEY, INTERRUPTED, WRITER = (
+    "exception", "stall", "device_lost", "window_closed", "stop_key", "interrupted", "writer")
+FAULT_KINDS = (EXCEPTION, STALL, DEVICE_LOST, WINDOW_CLOSED, STOP_KEY, INTERRUPTED, WRITER)
+
+
+@dataclass(frozen=True)
+class Fault:
+    """Why a drive stopped early: the kind, a one-line message, when, and where (traceback)."""
+
+    kind: str
+    message: str
+    t_s: float = math.nan
+    where: str = field(default="", repr=False)
+
+    @classmethod
+    def from_exception(cls, exc: BaseException, t_s: float = math.nan, kind: str = EXCEPTION) -> Fault:
+        where = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        return cls(kind, f"{type(exc).__name__}: {exc}", t_s, where)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+class TorqueLimiter:
+    """Limit a torque command to ``|tau| <= max_nm`` and ``|d tau/dt| <= rate`` at step ``dt_s``.
+
+    ``limited`` counts the steps at which either limit changed the command.
+    """
+
+    def __init__(self, max_nm: float, max_rate_nm_per_s: float, dt_s: float):
+        if not (max_nm > 0 and max_rate_nm_per_s > 0 and dt_s > 0):
+            raise ValueError(f"limits must be positive: max {max_nm} N*m, rate {max_rate_nm_per_s} N*m/s, "
+                             f"dt {dt_s} s")
+        self.max_nm = float(max_nm)
+        self.max_rate_nm_per_s = float(max_rate_nm_per_s)
+        self.max_step = self.max_rate_nm_per_s * dt_s
+        self.last = 0.0
+        self.limited = 0
+
+    def reset(self) -> None:
+        """Start again from zero torque."""
+        self.last = 0.0
+
+    def __call__(self, tau_nm: float) -> float:
+        """The limited command for the wanted torque ``tau_nm``; a NaN or inf gives zero."""
+        want = tau_nm if math.isfinite(tau_nm) else 0.0
+        out = min(max(want, -self.max_nm), self.max_nm)
+        out = min(max(out, self.last - self.max_step), self.last + self.max_step)
+        if out != want:
+            self.limited += 1
+        self.last = out
+        return out
+
+    def as_dict(self) -> dict:
+        return {"max_torque_nm": self.max_nm, "max_rate_nm_per_s": self.max_rate_nm_per_s,
+                "limited_steps": self.limited}

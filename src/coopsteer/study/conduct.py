@@ -1,0 +1,111 @@
+"""Running the virtual user study: every trial of the design, resumable and reproducible.
+
+A study folder holds ``manifest.json`` (settings, seed, participants, version), one log per
+trial in ``logs/`` (written atomically, so an interrupted trial leaves nothing behind), and
+the outputs of :func:`coopsteer.study.report.build_outputs`. Started again with the same
+settings, a study skips the trials whose logs are already there; with other settings it
+refuses, so nothing written is mixed up or lost.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from coopsteer import __version__
+from coopsteer.config import ConfigError, Settings
+from coopsteer.driver.population import Participant, sample
+from coopsteer.scenario.traffic import load_scenario
+from coopsteer.sim.log import read_parquet
+from coopsteer.sim.run import Trial, run_trial
+from coopsteer.study.design import TrialSpec, design
+
+MANIFEST = "manifest.json"
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """What a study is: settings, scenarios, participant count and seed."""
+
+    settings: Settings
+    scenarios: tuple[str, ...] = ("A", "B")
+    n_participants: int = 5
+    seed: int = 2015
+
+    def participants(self) -> list[Participant]:
+        return sample(self.n_participants, self.seed, self.settings.driver)
+
+    def manifest(self) -> dict:
+        return {
+            "version": __version__,
+            "seed": self.seed,
+            "scenarios": list(self.scenarios),
+            "n_participants": self.n_participants,
+            "settings": self.settings.model_dump(mode="json"),
+            "participants": [p.as_dict() for p in self.participants()],
+        }
+
+
+def _comparable(manifest: dict) -> dict:
+    return {k: v for k, v in manifest.items() if k not in ("version", "design", "status")}
+
+
+def prepare_folder(out: Path, plan: StudyPlan) -> dict:
+    """Create ``out`` or check that it holds this same study; return the manifest."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "logs").mkdir(exist_ok=True)
+    path = out / MANIFEST
+    manifest = plan.manifest()
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
+        if _comparable(old) != _comparable(manifest):
+            raise ConfigError(
+                f"{out} holds a study with other settings, seed or participants; "
+                "use another --out folder (or remove it) to run this one"
+            )
+    return manifest
+
+
+def _done(path: Path) -> bool:
+    if not path.exists():
+        return False
+    try:
+        read_parquet(path)
+    except Exception:  # noqa: BLE001 - an unreadable log is simply redone
+        return False
+    return True
+
+
+def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], out: Path) -> Path:
+    """Simulate one trial of the design and write its log atomically."""
+    scenario = load_scenario(spec.scenario)
+    trial = Trial(plan.settings.with_condition(spec.condition), participants[spec.participant_index],
+                  scenario, plan.seed)
+    result = run_trial(trial)
+    result.meta.update(position=spec.position)
+    return result.save(out / "logs" / spec.log_name)
+
+
+def run_study(out: str | Path, plan: StudyPlan, progress: bool = True) -> dict:
+    """Run every trial not yet in ``out``; write the manifest; return a summary."""
+    out = Path(out)
+    manifest = prepare_folder(out, plan)
+    participants = plan.participants()
+    specs = design(plan.scenarios, [p.id for p in participants], plan.seed)
+    manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
+    (out / MANIFEST).write_text(json.dumps(manifest, indent=1))
+    todo = [s for s in specs if not _done(out / "logs" / s.log_name)]
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    with Progress(*columns, disable=not progress, transient=True) as bar:
+        task = bar.add_task("simulating trials", total=len(specs), completed=len(specs) - len(todo))
+        for spec in todo:
+            bar.update(task, description=f"{spec.scenario} {spec.participant} {spec.condition}")
+            run_spec(plan, spec, participants, out)
+            bar.advance(task)
+    return {"trials": len(specs), "simulated": len(todo), "skipped": len(specs) - len(todo)}

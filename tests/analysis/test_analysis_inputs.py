@@ -120,7 +120,7 @@ def test_bad_lane_width(frame, width):
 
 
 def test_bad_params_type(frame):
-    assert "params" in _message(frame, params={"y_band_m": 0.3})
+    assert "params" in _message(frame, params={"ydot_start_m_s": 0.3})
 
 
 def test_not_a_frame():

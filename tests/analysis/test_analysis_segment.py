@@ -52,6 +52,26 @@ def test_quintic_lane_change_bounds_within_tolerance(t0, T, theta_max_deg, dt):
     _check_bounds(lc, t0, T)
 
 
+@pytest.mark.parametrize("y0, dy", [(-0.9, -2.1), (0.6, -3.6)])
+def test_lateral_offset_before_the_change_does_not_move_its_start(y0, dy):
+    """A driver holding 0.9 m towards the marker, or 0.6 m on the far side, for 10 s before changing."""
+    frame = lane_change_log(dt=0.01, duration_s=30.0, changes=[(10.0, 5.0, dy)], y0=y0)
+    (lc,) = segment(frame).lane_changes
+    _check_bounds(lc, 10.0, 5.0)
+
+
+def test_slow_drift_over_the_marker_still_gives_a_sane_region():
+    """The car drifts over the marker at 0.1 m/s without steering (an assist pulling it), then the driver
+    steers into the new lane: one lane change from the crossing through the steering."""
+    frame = lane_change_log(dt=0.01, duration_s=40.0, changes=[(23.0, 4.0, -1.3)], y0=-0.2)
+    t = frame.t.to_numpy()
+    frame["y"] -= np.clip(t - 8.0, 0.0, 15.0) * 0.1  # -0.2 m to -1.7 m from 8 s to 23 s, marker at 21 s
+    (lc,) = segment(frame).lane_changes
+    assert lc.t_cross == pytest.approx(21.0, abs=0.01)
+    assert lc.t_start == pytest.approx(21.0, abs=0.02)  # neither fast enough nor steered before
+    assert END_TOL[0] <= lc.t_end - 27.0 <= END_TOL[1] and lc.settled
+
+
 def test_masks_partition_samples_and_straight_is_travel_lane_only():
     frame = lane_change_log(dt=0.01)
     s = segment(frame)
@@ -145,12 +165,12 @@ def test_lane_width_changes_the_geometry():
 
 def test_params_are_validated_and_frozen():
     with pytest.raises(pydantic.ValidationError):
-        SegmentParams(y_band_m=-1.0)
+        SegmentParams(ydot_start_m_s=-1.0)
     with pytest.raises(pydantic.ValidationError):
         SegmentParams(unknown=1.0)
     p = SegmentParams()
     with pytest.raises(pydantic.ValidationError):
-        p.y_band_m = 0.2
+        p.ydot_start_m_s = 0.3
     with pytest.raises(MetricsError, match="lane_entry_m"):
         segment(lane_change_log(), params=SegmentParams(lane_entry_m=1.6))
 

@@ -16,13 +16,14 @@ Algorithm (internal lateral coordinate ``q``: travel-lane centre 0, overtaking-l
    their lane (beyond the marker they count as lane-keeping error of the travel lane).
 2. **Crossing.** The lane change's crossing is the last CG crossing of the marker before the switch.
 3. **Start.** Going back from the crossing (at most ``max_lead_s``, never before the previous region's
-   end), the manoeuvre is the contiguous run of samples in which the CG is more than ``y_band_m`` from the
-   old lane centre towards the new lane *and* still moving towards it faster than ``ydot_start_m_s``, or
-   the filtered wheel angle is more than ``theta_band_rad`` from its settled value towards the new lane.
-   (The speed condition keeps a driver who merely keeps an offset towards the marker from starting the
-   lane change at the offset.) The start is then moved back to where the steering movement
+   end), the manoeuvre is the contiguous run of samples in which the CG moves towards the new lane faster
+   than ``ydot_start_m_s`` (the lateral position is changing), or the filtered wheel angle is more than
+   ``theta_band_rad`` from its settled value towards the new lane (the steering has changed). The lateral
+   test is on the speed, not on the offset from the lane centre: a driver who keeps an offset towards the
+   marker, or starts from the far side of the lane, would otherwise start the lane change seconds early or
+   late. The start is then moved back to where the steering movement
    began: the last sample before the run at which the angle was not both deviated towards the new lane
-   and still moving that way.
+   and still turning that way (faster than a tenth of ``theta_dot_settle_rad_s``).
 4. **End.** From the switch on (at most ``max_settle_s``, never past the next marker crossing), the first
    sample from which the wheel stays settled for ``settle_hold_s``: ``|θ̇| < theta_dot_settle_rad_s`` and
    (with ``settle_angle``) the angle within ``theta_band_rad`` of its settled value. If no such hold is
@@ -54,6 +55,9 @@ Kind = Literal["lane_change", "straight", "overtaking"]
 
 _DEG = np.pi / 180.0
 
+#: A wheel turning faster than this fraction of the settle rate counts as moving when the start is refined.
+_ONSET_FRACTION = 0.1
+
 
 class SegmentParams(BaseModel):
     """Thresholds of the lane-change / straight segmentation (all SI, units in the names).
@@ -63,10 +67,8 @@ class SegmentParams(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    y_band_m: float = Field(0.5, gt=0.0, description="CG offset from the old lane centre, towards the new "
-                            "lane, beyond which a lane change may be under way [m]")
-    ydot_start_m_s: float = Field(0.1, ge=0.0, description="lateral CG speed towards the new lane above which "
-                                  "the position counts as changing [m/s]")
+    ydot_start_m_s: float = Field(0.2, gt=0.0, description="lateral CG speed towards the new lane above "
+                                  "which the lateral position counts as changing [m/s]")
     theta_band_rad: float = Field(2.0 * _DEG, gt=0.0, description="wheel-angle deviation from its settled "
                                   "value beyond which the wheel is steering (2 deg) [rad]")
     theta_dot_settle_rad_s: float = Field(3.0 * _DEG, gt=0.0, description="|theta_dot| below which the "
@@ -204,21 +206,15 @@ class _Signals:
     crossings: np.ndarray
 
 
-def _start(sig: _Signals, ic: int, lo: int, d: int, c_old: float, p: SegmentParams) -> int:
+def _start(sig: _Signals, ic: int, lo: int, d: int, p: SegmentParams) -> int:
     """Start index of a lane change whose marker crossing is sample ``ic`` (search no earlier than ``lo``)."""
     dev = d * (sig.th[lo : ic + 1] - sig.th_ref)
-    import os
-    mode = os.environ.get("SEGMODE", "B")
-    moving = d * sig.qd[lo : ic + 1] > p.ydot_start_m_s
-    if mode == "B":
-        moving &= d * (sig.q[lo : ic + 1] - c_old) > p.y_band_m
-    if mode == "C":
-        moving |= (d * (sig.q[lo : ic + 1] - c_old) > p.y_band_m) & (d * sig.qd[lo : ic + 1] > 0.0)
-    active = moving | (dev > p.theta_band_rad)
+    active = (d * sig.qd[lo : ic + 1] > p.ydot_start_m_s) | (dev > p.theta_band_rad)
     active[-1] = True  # the run always holds the crossing
     quiet = np.flatnonzero(~active)
     r0 = lo + (int(quiet[-1]) + 1 if quiet.size else 0)
-    moving = (dev[: r0 - lo] > 0.0) & (d * sig.thd[lo:r0] > 0.0)
+    turning = d * sig.thd[lo:r0] > _ONSET_FRACTION * p.theta_dot_settle_rad_s
+    moving = (dev[: r0 - lo] > 0.0) & turning
     still = np.flatnonzero(~moving)
     return lo + (int(still[-1]) + 1 if still.size else 0)
 
@@ -244,7 +240,7 @@ def _lane_changes(
 ) -> tuple[list[Segment], set[int]]:
     """Lane-change segments, and the indices of the marker crossings they use."""
     n = t.size
-    w, marker = geom.lane_width_m, geom.marker_q_m
+    marker = geom.marker_q_m
     lead = max(1, int(round(p.max_lead_s / dt)))
     settle = max(1, int(round(p.max_settle_s / dt)))
     out: list[Segment] = []
@@ -257,7 +253,7 @@ def _lane_changes(
             continue
         ic = int(sig.crossings[k])
         used.add(ic)
-        i0 = _start(sig, ic, max(prev_stop, ic - lead, 0), d, 0.0 if d == 1 else w, p)
+        i0 = _start(sig, ic, max(prev_stop, ic - lead, 0), d, p)
         i1, settled = _end(sig, int(ie), int(ie) + settle)
         i1 = min(max(i1, ic + 1), n)
         out.append(Segment(
@@ -285,10 +281,10 @@ def segment_arrays(
     t: np.ndarray, y: np.ndarray, theta: np.ndarray, dt: float, geom: LaneGeometry, params: SegmentParams
 ) -> Segmentation:
     """:func:`segment` on checked arrays: time [s], CG lateral position y [m], wheel angle θ [rad]."""
-    if params.lane_entry_m >= geom.marker_q_m or params.y_band_m >= geom.marker_q_m:
+    if params.lane_entry_m >= geom.marker_q_m:
         raise MetricsError(
-            f"SegmentParams.lane_entry_m ({params.lane_entry_m}) and y_band_m ({params.y_band_m}) must be "
-            f"smaller than half the lane width ({geom.marker_q_m} m)"
+            f"SegmentParams.lane_entry_m ({params.lane_entry_m} m) must be smaller than half the lane width "
+            f"({geom.marker_q_m} m)"
         )
     q = geom.sign * y
     th_f = lowpass(theta, 1.0 / dt, params.filter_cutoff_hz, params.filter_order)

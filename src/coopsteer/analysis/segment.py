@@ -21,9 +21,9 @@ Algorithm (internal lateral coordinate ``q``: travel-lane centre 0, overtaking-l
    ``theta_band_rad`` from its settled value towards the new lane (the steering has changed). The lateral
    test is on the speed, not on the offset from the lane centre: a driver who keeps an offset towards the
    marker, or starts from the far side of the lane, would otherwise start the lane change seconds early or
-   late. The start is then moved back to where the steering movement
-   began: the last sample before the run at which the angle was not both deviated towards the new lane
-   and still turning that way (faster than a tenth of ``theta_dot_settle_rad_s``).
+   late. The start is then moved back to where the steering movement began: the last sample before the
+   run at which the angle was not both deviated towards the new lane and still turning that way (faster
+   than a tenth of ``theta_dot_settle_rad_s``).
 4. **End.** From the switch on (at most ``max_settle_s``, never past the next marker crossing), the first
    sample from which the wheel stays settled for ``settle_hold_s``: ``|θ̇| < theta_dot_settle_rad_s`` and
    (with ``settle_angle``) the angle within ``theta_band_rad`` of its settled value. If no such hold is
@@ -33,9 +33,8 @@ Algorithm (internal lateral coordinate ``q``: travel-lane centre 0, overtaking-l
    outside them are reported as ``"overtaking"`` segments and not analysed.
 
 The wheel angle and the lateral position are low-passed with a zero-phase Butterworth filter
-(``filter_cutoff_hz``) and differentiated;
-its settled value is the median of the filtered angle over the trial (on a straight road, the angle of
-straight driving, including any sensor offset).
+(``filter_cutoff_hz``) and differentiated; the wheel's settled value is the median of the filtered angle
+over the trial (on a straight road, the angle of straight driving, including any sensor offset).
 """
 
 from __future__ import annotations
@@ -277,6 +276,21 @@ def _other_segments(t: np.ndarray, mask: np.ndarray, kind: Kind, dt: float) -> l
     ]
 
 
+def _signals(
+    q: np.ndarray, th_q: np.ndarray, thd_q: np.ndarray, dt: float, geom: LaneGeometry, p: SegmentParams
+) -> _Signals:
+    """Internal-frame signals, the settle masks and the marker crossings of one trial."""
+    th_ref = float(np.median(th_q))
+    quiet = np.abs(thd_q) < p.theta_dot_settle_rad_s
+    if p.settle_angle:
+        quiet &= np.abs(th_q - th_ref) < p.theta_band_rad
+    side = q > geom.marker_q_m
+    crossings = np.flatnonzero(side[1:] != side[:-1]) + 1
+    hold = max(1, int(round(p.settle_hold_s / dt)))
+    qd = derivative(lowpass(q, 1.0 / dt, p.filter_cutoff_hz, p.filter_order), dt)
+    return _Signals(q, qd, th_q, thd_q, th_ref, quiet, _settled_from(quiet, hold), crossings)
+
+
 def segment_arrays(
     t: np.ndarray, y: np.ndarray, theta: np.ndarray, dt: float, geom: LaneGeometry, params: SegmentParams
 ) -> Segmentation:
@@ -289,16 +303,7 @@ def segment_arrays(
     q = geom.sign * y
     th_f = lowpass(theta, 1.0 / dt, params.filter_cutoff_hz, params.filter_order)
     thd_f = derivative(th_f, dt)
-    th_q, thd_q = geom.sign * th_f, geom.sign * thd_f
-    th_ref = float(np.median(th_q))
-    quiet = np.abs(thd_q) < params.theta_dot_settle_rad_s
-    if params.settle_angle:
-        quiet &= np.abs(th_q - th_ref) < params.theta_band_rad
-    side = q > geom.marker_q_m
-    crossings = np.flatnonzero(side[1:] != side[:-1]) + 1
-    hold = max(1, int(round(params.settle_hold_s / dt)))
-    qd = derivative(lowpass(q, 1.0 / dt, params.filter_cutoff_hz, params.filter_order), dt)
-    sig = _Signals(q, qd, th_q, thd_q, th_ref, quiet, _settled_from(quiet, hold), crossings)
+    sig = _signals(q, geom.sign * th_f, geom.sign * thd_f, dt, geom, params)
     lane = lane_with_hysteresis(q, geom.lane_width_m, params.lane_entry_m)
     changes, used = _lane_changes(t, sig, lane, geom, dt, params)
     lc = np.zeros(t.size, dtype=bool)
@@ -311,7 +316,7 @@ def segment_arrays(
     return Segmentation(
         segments=tuple(sorted(changes + others, key=lambda s: s.i_start)),
         lane_change=lc, straight=straight, lane=lane,
-        excursions=tuple(_crossing_time(t, q, int(i), marker, dt) for i in crossings if i not in used),
+        excursions=tuple(_crossing_time(t, q, int(i), marker, dt) for i in sig.crossings if i not in used),
         dt=dt, theta_f=th_f, theta_dot_f=thd_f,
     )
 

@@ -26,7 +26,9 @@ class Participant:
     delay_s: float
     steer_gain: float
     ff_gain: float
+    integral_s: float
     wander_m: float
+    tolerance_m: float
     wander_tau_s: float
     activation_s: float
     k_arm_nm_per_rad: float

@@ -6,8 +6,13 @@ compensatory channel is Kondo's (1958) first-order preview model, as Eq. 11 of t
 uses for the assist — the driver aims at a point ``t_p`` ahead and commands the angle that
 puts the vehicle there on a circular arc:
 
-    theta_cmd = G_s (L + K_us V^2) [ a_ref(t + lead) / V^2  +  g * 2 * e_prev / (V t_p)^2 ],
-    e_prev = (y_ref + v_ref t_p + wander) - (y + ydot t_p),
+    theta_cmd = G_s (L + K_us V^2) [ f a_ref(t + lead) / V^2  +  g * 2 (e_prev + I) / (V t_p)^2 ],
+    e_prev = S((y_ref + v_ref t_p + wander) - (y + ydot t_p)),   dI/dt = S(y_ref + wander - y) / T_i,
+
+with ``S`` the satisficing dead zone below, ``T_i`` the participant's ``integral_s`` (the
+integral term lets a person overcome a persistent opposing torque, as the k_I term of
+Salvucci & Gray's two-point model does), the plan ``y_ref`` taken at t - delay so that it
+lines up with what the driver perceives,
 
 with ``lead`` = delay + activation (the driver anticipates its own lags), and the vehicle's
 position and lateral velocity perceived with a delay ``delay_s`` (about 0.2 s, Salvucci & Gray 2004; Saleh, Mars &
@@ -15,7 +20,11 @@ Sentouh's LAMIH model uses comparable values). The aim ``y_aim`` is the driver's
 plus a slowly wandering offset: a second-order Gauss-Markov process (an Ornstein-Uhlenbeck
 process passed through a first-order lag of the same time constant ``wander_tau_s``, so the
 path is smooth) of standard deviation ``wander_m``, the satisficing tolerance within which a
-person does not bother to correct (Boer 1999, "satisficing" lane keeping). The operational
+person does not bother to correct (Boer 1999, "satisficing" lane keeping); the compensatory
+channel also ignores most of an error within the participant's ``tolerance_m`` (a soft dead
+zone, :func:`satisficed`), so within that band the assist, not the driver, centres the car.
+In an active lane change the band closes (scaled by 1 - the co-contraction level of the
+neuromuscular layer): the driver then follows the planned path closely. The operational
 layer runs at the driver's update rate (100 Hz); the neuromuscular layer at the step rate.
 """
 
@@ -32,15 +41,33 @@ def ou_step(value, tau_s, sigma, dt, normal):
 
 
 @jit
-def preview_angle(y_aim, y, ydot, preview_s, gain, p):
-    """Compensatory channel [rad wheel angle]: Kondo's preview model on the preview error.
+def satisficed(error, tolerance):
+    """The part of a preview error [m] a satisficing driver corrects: e - tol * tanh(e / tol).
 
-    ``y_aim`` is the point [m] the driver wants to be at ``preview_s`` from now; ``y`` and
-    ``ydot`` the perceived position [m] and lateral velocity [m/s].
+    A soft dead zone: errors well inside the tolerance are hardly corrected (slope 0 at 0),
+    errors well beyond it fully (slope 1), with no step in between.
+    """
+    if tolerance <= 0.0:
+        return error
+    return error - tolerance * math.tanh(error / tolerance)
+
+
+@jit
+def compensatory_angle(e_prev, integral, gain, preview_s, p):
+    """Compensatory channel [rad wheel angle]: Kondo's preview law with integral action.
+
+    ``e_prev`` is the (satisficed) preview error [m], ``integral`` the accumulated lateral
+    error [m] (the k_I term of Salvucci & Gray's two-point model), ``gain`` the participant's
+    gain on Kondo's circular-arc law theta = G_s (L + K_us V^2) 2 e / (V t_p)^2.
     """
     reach = p.speed_mps * preview_s
-    e_prev = y_aim - (y + ydot * preview_s)
-    return gain * p.steering_ratio * p.curvature_to_delta * 2.0 * e_prev / (reach * reach)
+    return gain * p.steering_ratio * p.curvature_to_delta * 2.0 * (e_prev + integral) / (reach * reach)
+
+
+@jit
+def integrate_error(integral, error, integral_s, dt, bound):
+    """Integral of the lateral error [m]: integral + dt * error / T_i, clipped to +-bound (anti-windup)."""
+    return min(max(integral + dt * error / integral_s, -bound), bound)
 
 
 @jit

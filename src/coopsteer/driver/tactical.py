@@ -9,7 +9,8 @@ acceptance after Gipps 1986 / Toledo 2007), with the participant's own threshold
 * in the overtaking lane, return when the travel lane is free from ``return_gap_m`` behind
   the host's CG to ``ahead_clear_m`` ahead of it (the overtaken vehicles are far enough
   behind and nothing is beside), so the host never cuts in;
-* a lane change is a minimum-jerk reference (Flash & Hogan 1985) of ``lc_duration_s``.
+* a lane change is a minimum-jerk reference (Flash & Hogan 1985) of ``lc_duration_s`` from
+  the perceived position and lateral velocity to rest at the new lane's centre.
 """
 
 from coopsteer._jit import jit
@@ -18,33 +19,38 @@ KEEP, CHANGE = 0, 1
 
 
 @jit
-def min_jerk(s):
-    """Minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 on s in [0, 1] (clipped outside)."""
-    if s <= 0.0:
-        return 0.0
-    if s >= 1.0:
-        return 1.0
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+def blend(t, t0, duration_s):
+    """Minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 of s = (t - t0) / duration, clipped to [0, 1].
 
-
-@jit
-def min_jerk_rates(s):
-    """First and second derivatives of :func:`min_jerk` with respect to s (0 outside [0, 1])."""
-    if s <= 0.0 or s >= 1.0:
-        return 0.0, 0.0
-    return 30.0 * s * s * (1.0 - s) * (1.0 - s), 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
-
-
-@jit
-def reference_at(t, t0, y_from, y_to, duration_s):
-    """The driver's lateral reference at time ``t`` of a lane change begun at ``t0``.
-
-    Returns position [m], velocity [m/s] and acceleration [m/s^2] of the minimum-jerk path.
+    Fades the driver's lane wander out of the old lane and into the new one during a change:
+    the plan starts at the perceived position, which holds the old wander already.
     """
-    span = y_to - y_from
-    s = (t - t0) / duration_s
-    d1, d2 = min_jerk_rates(s)
-    return y_from + span * min_jerk(s), span * d1 / duration_s, span * d2 / (duration_s * duration_s)
+    x = min(max((t - t0) / duration_s, 0.0), 1.0)
+    return x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
+
+
+@jit
+def reference_at(t, t0, y0, v0, y1, duration_s):
+    """The driver's lane-change reference at time ``t``: position [m], velocity [m/s], acceleration [m/s^2].
+
+    The minimum-jerk quintic (Flash & Hogan 1985) from the perceived state at the start
+    (position ``y0``, lateral velocity ``v0``, no acceleration) at ``t0`` to rest at ``y1``
+    after ``duration_s``. Before ``t0`` it extrapolates the start state; after the end it rests.
+    """
+    tau = t - t0
+    if tau <= 0.0:
+        return y0 + v0 * tau, v0, 0.0
+    if tau >= duration_s:
+        return y1, 0.0, 0.0
+    big_t = duration_s
+    h = y1 - y0
+    a3 = (10.0 * h - 6.0 * v0 * big_t) / big_t**3
+    a4 = (-15.0 * h + 8.0 * v0 * big_t) / big_t**4
+    a5 = (6.0 * h - 3.0 * v0 * big_t) / big_t**5
+    pos = y0 + tau * (v0 + tau * tau * (a3 + tau * (a4 + tau * a5)))
+    vel = v0 + tau * tau * (3.0 * a3 + tau * (4.0 * a4 + 5.0 * a5 * tau))
+    acc = tau * (6.0 * a3 + tau * (12.0 * a4 + 20.0 * a5 * tau))
+    return pos, vel, acc
 
 
 @jit

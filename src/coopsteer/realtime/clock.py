@@ -57,13 +57,24 @@ class PeriodicClock:
         return deadline, now
 
 
-def tune_thread(realtime_priority: bool, priority: int = 50) -> dict:
+def tune_thread(realtime_priority: bool, priority: int = 50, cpu: int | None = -1) -> dict:
     """Make the calling thread a good periodic thread; return what was granted.
 
-    Sets the timer slack to 1 ns (Linux prctl) so that sleeps end on time, and, when asked,
-    the SCHED_FIFO policy (needs CAP_SYS_NICE or root; refused quietly otherwise).
+    Sets the timer slack to 1 ns (Linux prctl) so that sleeps end on time; when asked, the
+    SCHED_FIFO policy (needs CAP_SYS_NICE or root; refused quietly otherwise); and pins the
+    thread to one CPU (``cpu``; -1 = the last allowed CPU if there are two or more, None =
+    no pinning), which spares it migrations between CPUs.
     """
-    granted = {"timer_slack_ns": None, "sched_fifo": False}
+    granted = {"timer_slack_ns": None, "sched_fifo": False, "cpu": None}
+    if cpu is not None and hasattr(os, "sched_setaffinity"):
+        try:
+            allowed = sorted(os.sched_getaffinity(0))
+            pick = allowed[-1] if cpu == -1 and len(allowed) > 1 else cpu if cpu in allowed else None
+            if pick is not None:
+                os.sched_setaffinity(0, {pick})
+                granted["cpu"] = pick
+        except OSError:
+            pass
     try:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
         if libc.prctl(_PR_SET_TIMERSLACK, 1, 0, 0, 0) == 0:
@@ -79,8 +90,13 @@ def tune_thread(realtime_priority: bool, priority: int = 50) -> dict:
     return granted
 
 
-def untune_thread() -> None:
-    """Return the calling thread to the normal scheduling policy (best effort)."""
+def untune_thread(allowed: set[int] | None = None) -> None:
+    """Return the calling thread to the normal policy and to the CPUs ``allowed`` (best effort)."""
+    if allowed and hasattr(os, "sched_setaffinity"):
+        try:
+            os.sched_setaffinity(0, allowed)
+        except OSError:
+            pass
     if hasattr(os, "sched_setscheduler"):
         try:
             os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))

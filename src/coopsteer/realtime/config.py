@@ -39,6 +39,8 @@ class LoopConfig(_Frozen):
     overrun_ms: float = Field(2.0, gt=0, le=100, description="a period longer than this counts as an overrun")
     realtime_priority: bool = Field(True, description="try SCHED_FIFO for the haptic thread (needs rights)")
     priority: int = Field(50, ge=1, le=99, description="SCHED_FIFO priority")
+    pin_cpu: bool = Field(True, description="pin the haptic thread to one CPU")
+    cpu: int = Field(-1, ge=-1, le=1023, description="that CPU; -1 = the last one (with two or more)")
     switch_interval_us: float = Field(100.0, ge=10, le=5000,
                                       description="Python thread switch interval while driving")
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from coopsteer.realtime.clock import tune_thread
 from coopsteer.sim.log import LOG_DTYPE, METADATA_KEY, NAMES, to_frame, write_parquet
 from coopsteer.sim.run import write_row
 
@@ -44,8 +45,10 @@ class StreamLogger:
     raised by the next :meth:`row`.
     """
 
-    def __init__(self, path: str | os.PathLike, meta: dict, chunk_rows: int = 50, pool: int = 8):
+    def __init__(self, path: str | os.PathLike, meta: dict, chunk_rows: int = 50, pool: int = 8,
+                 priority: int | None = None):
         self.path = Path(path)
+        self.priority = priority
         self.meta = meta
         self.chunk_rows = max(1, int(chunk_rows))
         self._free: queue.SimpleQueue = queue.SimpleQueue()
@@ -68,8 +71,18 @@ class StreamLogger:
         self._schema = log_schema(self.meta)
         self._writer = pa.ipc.new_stream(self._file, self._schema)
         self._file.flush()
+        self.warm_up()
         self._thread.start()
         return self
+
+    def _batch(self, chunk: np.ndarray, n: int) -> pa.RecordBatch:
+        arrays = [pa.array(chunk[name][:n]) for name in NAMES]
+        return pa.RecordBatch.from_arrays(arrays, schema=self._schema)
+
+    def warm_up(self) -> None:
+        """Build one batch without writing it, so that Arrow's first-use set-up happens now and
+        not while the writer thread competes with the haptic thread."""
+        self._batch(np.zeros(self.chunk_rows, dtype=LOG_DTYPE), self.chunk_rows)
 
     def row(self, s) -> None:
         """Append the state record ``s`` as one log row (haptic thread)."""
@@ -93,14 +106,15 @@ class StreamLogger:
             self._i = 0
 
     def _run(self) -> None:
+        if self.priority is not None:
+            tune_thread(True, self.priority, None)
         while True:
             item = self._full.get()
             if item is None:
                 return
             chunk, n = item
             try:
-                arrays = [pa.array(chunk[name][:n]) for name in NAMES]
-                self._writer.write_batch(pa.RecordBatch.from_arrays(arrays, schema=self._schema))
+                self._writer.write_batch(self._batch(chunk, n))
                 self._file.flush()
                 os.fsync(self._file.fileno())
                 self.batches += 1

@@ -33,7 +33,7 @@ _FLOAT_PARAMS = (
     "steering_ratio", "trail_m", "feel_factor", "viscosity", "i_str", "b_str", "curvature_to_delta",
     "sat_gradient", "lane_width", "side", "gamma1_sq", "gamma2_sq", "tau_c_noise", "ydot_noise", "k0", "a",
     "b", "lag_a", "preview_distance", "delta_sq", "tlc_threshold", "max_torque", "dt", "driver_dt",
-    "visibility", "settle_s", "d_act_a", "d_delay_s", "d_lead_s", "d_ff_gain", "d_preview_s", "d_gain", "d_wander_m", "d_wander_tau_s", "d_activation_s",
+    "visibility", "settle_s", "d_act_a", "d_delay_s", "d_lead_s", "d_ff_gain", "d_preview_s", "d_gain", "d_tolerance_m", "d_integral_s", "d_wander_m", "d_wander_tau_s", "d_activation_s",
     "d_k_arm", "d_lc_stiffening", "d_sat_comp", "d_noise_nm", "d_noise_tau_s", "d_i_arm", "d_b_arm", "d_lc_duration_s",
     "d_start_gap_m", "d_start_ttc_s", "d_return_gap_m", "d_ahead_clear_m",
 )
@@ -45,7 +45,7 @@ _INT_STATE = ("k", "c_pos", "c_count", "das_pos", "das_count", "msl_pos", "msl_c
 _FLOAT_STATE = (
     "t", "x", "y", "psi", "vy", "r", "ydot", "theta", "theta_dot", "theta_ddot", "tau_c", "tau_msl",
     "tau_das", "tau_v", "f_yf", "c_total", "das_total", "msl_total", "w_c", "w_das", "w_msl", "K", "y_d", "e",
-    "tlc", "lc_t0", "lc_from", "lc_to", "y_ref", "wander_raw", "wander", "noise_held", "noise_act", "cocontraction", "theta_cmd",
+    "tlc", "lc_t0", "lc_from", "lc_v0", "lc_to", "y_ref", "wander_raw", "wander", "noise_held", "noise_act", "cocontraction", "fb_int", "theta_cmd",
     "theta_act", "gap_ahead", "gap_beside", "drv_gap", "drv_closing", "ret_behind", "ret_ahead",
     "passed_t", "hand_tau", "meas_theta", "meas_theta_dot", "meas_tau_c",
 )
@@ -93,7 +93,7 @@ def pack_params(settings: Settings, participant: Participant, scenario: Scenario
         preview_distance=v.speed_mps * asst.preview_time_s, delta_sq=asst.delta_sq,
         tlc_threshold=asst.tlc_threshold_s, max_torque=asst.max_torque_nm, dt=sim.dt_s, driver_dt=driver_dt,
         visibility=scenario.visibility_m, settle_s=scenario.settle_s,
-        d_preview_s=pr.preview_s, d_gain=pr.steer_gain, d_wander_m=pr.wander_m, d_wander_tau_s=pr.wander_tau_s,
+        d_preview_s=pr.preview_s, d_gain=pr.steer_gain, d_tolerance_m=pr.tolerance_m, d_integral_s=pr.integral_s, d_wander_m=pr.wander_m, d_wander_tau_s=pr.wander_tau_s,
         d_delay_s=d_delay_n * driver_dt, d_lead_s=pr.delay_s + pr.activation_s, d_ff_gain=pr.ff_gain,
         d_act_a=activation_factor(pr.activation_s, sim.dt_s), d_activation_s=pr.activation_s, d_k_arm=pr.k_arm_nm_per_rad, d_lc_stiffening=pr.lc_stiffening, d_sat_comp=pr.sat_comp,
         d_noise_nm=pr.motor_noise_nm, d_noise_tau_s=pr.motor_noise_tau_s, d_i_arm=pr.arm_inertia_kgm2,

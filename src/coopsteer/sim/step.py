@@ -20,8 +20,15 @@ from coopsteer.assist.lane_change import intent_switch
 from coopsteer.assist.lkas import limit, lkas_torque, preview_error
 from coopsteer.assist.tlc import approaching_marker, tlc_switch
 from coopsteer.driver.neuromuscular import activation, arm_stiffness, muscle_torque
-from coopsteer.driver.steering import feedforward_angle, ou_step, preview_angle, smooth_wander
-from coopsteer.driver.tactical import CHANGE, KEEP, may_return, reference_at, wants_to_overtake
+from coopsteer.driver.steering import (
+    compensatory_angle,
+    feedforward_angle,
+    integrate_error,
+    ou_step,
+    satisficed,
+    smooth_wander,
+)
+from coopsteer.driver.tactical import CHANGE, KEEP, blend, may_return, reference_at, wants_to_overtake
 from coopsteer.estimation.cooperative import classify, pseudo_power, window_push
 from coopsteer.model.road import lane_center, lane_of
 from coopsteer.model.steering import contact_torque, integrate_wheel, wheel_acceleration
@@ -78,11 +85,12 @@ def perceive_traffic(s, p, traffic):
 
 
 @jit
-def start_lane_change(s, p, to_lane):
-    """Begin a minimum-jerk lane change from the current lane to ``to_lane``."""
+def start_lane_change(s, p, to_lane, y_seen, ydot_seen):
+    """Begin a minimum-jerk lane change from the perceived state to the centre of ``to_lane``."""
     s.mode = CHANGE
     s.lc_t0 = s.t
-    s.lc_from = lane_center(s.drv_lane, p.lane_width, p.side)
+    s.lc_from = y_seen
+    s.lc_v0 = ydot_seen
     s.lc_to = lane_center(to_lane, p.lane_width, p.side)
     s.drv_lane = to_lane
     s.lane_changes += 1
@@ -90,37 +98,46 @@ def start_lane_change(s, p, to_lane):
 
 @jit
 def driver_decide(s, p, delay, noise):
-    """Tactical and operational layers at the driver rate: lane choice, then commanded angle."""
-    if s.mode == KEEP:
-        if s.drv_lane + 1 < p.n_lanes and wants_to_overtake(s.drv_gap, s.drv_closing, p.d_start_gap_m,
-                                                              p.d_start_ttc_s):
-            start_lane_change(s, p, s.drv_lane + 1)
-        elif s.drv_lane > 0 and may_return(s.ret_behind, s.ret_ahead, p.d_return_gap_m, p.d_ahead_clear_m):
-            start_lane_change(s, p, s.drv_lane - 1)
-    elif s.t >= s.lc_t0 + p.d_lc_duration_s:
-        s.mode = KEEP
-    accel_ahead = 0.0
-    if s.mode == CHANGE:
-        s.y_ref, _, _ = reference_at(s.t, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
-        _, _, accel_ahead = reference_at(s.t + p.d_lead_s, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
-        # the plan where the perceived (delayed) vehicle should be, extrapolated over the preview
-        y_then, v_then, _ = reference_at(s.t - p.d_delay_s, s.lc_t0, s.lc_from, s.lc_to, p.d_lc_duration_s)
-        aim = y_then + v_then * p.d_preview_s
-    else:
-        s.y_ref = lane_center(s.drv_lane, p.lane_width, p.side)
-        aim = s.y_ref
+    """Tactical and operational layers at the driver rate: perception, lane choice, commanded angle."""
     # perception delay line of (y, ydot) at the driver rate
     n = delay.shape[0]
     delay[s.delay_pos, 0] = s.y
     delay[s.delay_pos, 1] = s.ydot
     old = (s.delay_pos + 1) % n if s.tick >= n - 1 else 0
     s.delay_pos = (s.delay_pos + 1) % n
+    y_seen, ydot_seen = delay[old, 0], delay[old, 1]
+    # tactical layer
+    if s.mode == KEEP:
+        if s.drv_lane + 1 < p.n_lanes and wants_to_overtake(s.drv_gap, s.drv_closing, p.d_start_gap_m,
+                                                              p.d_start_ttc_s):
+            start_lane_change(s, p, s.drv_lane + 1, y_seen, ydot_seen)
+        elif s.drv_lane > 0 and may_return(s.ret_behind, s.ret_ahead, p.d_return_gap_m, p.d_ahead_clear_m):
+            start_lane_change(s, p, s.drv_lane - 1, y_seen, ydot_seen)
+    elif s.t >= s.lc_t0 + p.d_lc_duration_s:
+        s.mode = KEEP
+    # operational layer: the plan where the perceived (delayed) vehicle should be, and ahead
+    accel_ahead = 0.0
+    if s.mode == CHANGE:
+        s.y_ref, _, _ = reference_at(s.t, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to, p.d_lc_duration_s)
+        _, _, accel_ahead = reference_at(s.t + p.d_lead_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to,
+                                         p.d_lc_duration_s)
+        y_then, v_then, _ = reference_at(s.t - p.d_delay_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to,
+                                         p.d_lc_duration_s)
+        wander_share = blend(s.t - p.d_delay_s, s.lc_t0, p.d_lc_duration_s)
+    else:
+        s.y_ref = lane_center(s.drv_lane, p.lane_width, p.side)
+        y_then, v_then, wander_share = s.y_ref, 0.0, 1.0
     j = min(s.tick, noise.shape[0] - 1)
     s.wander_raw, s.wander = smooth_wander(s.wander_raw, s.wander, p.d_wander_tau_s, p.d_wander_m, p.driver_dt,
                                            noise[j, 0])
     s.noise_held = ou_step(s.noise_held, p.d_noise_tau_s, p.d_noise_nm, p.driver_dt, noise[j, 1])
-    s.theta_cmd = p.d_ff_gain * feedforward_angle(accel_ahead, p) + preview_angle(
-        aim + s.wander, delay[old, 0], delay[old, 1], p.d_preview_s, p.d_gain, p)
+    tolerance = p.d_tolerance_m * (1.0 - s.cocontraction)
+    y_aim = y_then + wander_share * s.wander
+    e_prev = satisficed(y_aim + v_then * p.d_preview_s - (y_seen + ydot_seen * p.d_preview_s), tolerance)
+    s.fb_int = integrate_error(s.fb_int, satisficed(y_aim - y_seen, tolerance), p.d_integral_s, p.driver_dt,
+                               p.lane_width)
+    s.theta_cmd = p.d_ff_gain * feedforward_angle(accel_ahead, p) + compensatory_angle(
+        e_prev, s.fb_int, p.d_gain, p.d_preview_s, p)
     s.tick += 1
 
 

@@ -222,7 +222,7 @@ class Session:
 
     def _pause(self, title: str, lines: list[str], experimenter: list[str]) -> None:
         """Wait on the pause screen for Space (Esc or closing the window ends the session)."""
-        self.echo(f"{title}: {' '.join(lines[:1])}")
+        self.echo(f"- {title}")
         if self.view is None:
             return
         while True:
@@ -296,6 +296,10 @@ class Session:
             self._save_manifest("stopped")
             raise
         self._save_manifest("complete")
+        try:
+            (out / STREAMS).rmdir()
+        except OSError:
+            pass
         if self.view is not None:
             self._thanks()
         return {"drives": len(self.results), "folder": str(out)}

@@ -26,7 +26,7 @@ import numpy as np
 
 from coopsteer.realtime import sdl as _sdl
 from coopsteer.realtime.config import ViewConfig
-from coopsteer.scenario.traffic import HOST_LENGTH_M, VEHICLE_WIDTH_M, vehicle_x
+from coopsteer.scenario.traffic import VEHICLE_WIDTH_M, vehicle_x
 
 VERTEX = np.dtype([("x", "<f4"), ("y", "<f4"), ("r", "u1"), ("g", "u1"), ("b", "u1"), ("a", "u1"),
                    ("tu", "<f4"), ("tv", "<f4")])
@@ -177,7 +177,10 @@ class View:
             self.window = s.SDL_CreateWindow(title.encode(), s.SDL_WINDOWPOS_CENTERED, s.SDL_WINDOWPOS_CENTERED,
                                              cfg.width, cfg.height, flags)
             if not self.window:
-                raise RuntimeError(f"cannot open a window ({_sdl.error()})")
+                from coopsteer.realtime.devices.base import DeviceError
+
+                raise DeviceError(f"cannot open a window ({_sdl.error()}); run on a display, or use --headless "
+                                  "with --device virtual, sdl or can")
             self.renderer = s.SDL_CreateRenderer(self.window, -1, s.SDL_RENDERER_ACCELERATED)
             if not self.renderer:
                 self.renderer = s.SDL_CreateRenderer(self.window, -1, s.SDL_RENDERER_SOFTWARE)

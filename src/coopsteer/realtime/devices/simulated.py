@@ -132,3 +132,26 @@ def record_chirp(wheel: SimulatedWheel, torque: np.ndarray, axis_sign: int = -1)
         out[k] = wheel.axis_value(axis_sign) * axis_sign * quantum
         wheel.advance(float(u))
     return out
+
+
+def attach_virtual_wheel(n_axes: int = 1) -> tuple[int, int]:
+    """Attach a virtual SDL joystick of type wheel; return its (device index, instance id)."""
+    from coopsteer.realtime import sdl as _sdl
+
+    s = _sdl.sdl()
+    _sdl.start(s.SDL_INIT_JOYSTICK | s.SDL_INIT_HAPTIC)
+    index = s.SDL_JoystickAttachVirtual(s.SDL_JOYSTICK_TYPE_WHEEL, n_axes, 0, 0)
+    if index < 0:
+        raise RuntimeError(f"cannot create a virtual SDL joystick ({_sdl.error()})")
+    return index, s.SDL_JoystickGetDeviceInstanceID(index)
+
+
+def detach_virtual(instance_id: int) -> bool:
+    """Detach the virtual joystick with this instance id (a lost wheel); True if it was there."""
+    from coopsteer.realtime import sdl as _sdl
+
+    s = _sdl.sdl()
+    for i in range(s.SDL_NumJoysticks()):
+        if s.SDL_JoystickGetDeviceInstanceID(i) == instance_id and s.SDL_JoystickIsVirtual(i):
+            return s.SDL_JoystickDetachVirtual(i) == 0
+    return False

@@ -1,0 +1,133 @@
+"""``coopsteer wheel calibrate``: identify a force-feedback wheel's inertia, damping and friction.
+
+With the hands off the wheel, the motor plays a logarithmic torque chirp (0.3 to 6 Hz) plus a
+weak centring spring that keeps the wheel away from its end stops; the angle is read every
+millisecond. :func:`coopsteer.realtime.observer.identify_wheel` fits
+``I theta_dd + b theta_d + f_c tanh(theta_d / w) = tau_motor`` by least squares and finds the
+command latency; a negative fit means the force points against the angle, and the force sign
+is flipped. The result is the ``[sdl]`` table of a rig file, which ``coopsteer drive --rig``
+reads for the observer of tau_c.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from coopsteer.realtime.clock import PeriodicClock
+from coopsteer.realtime.config import RigConfig, rig_from_dict
+from coopsteer.realtime.devices.sdl_wheel import SdlWheel
+from coopsteer.realtime.observer import WheelIdentification, chirp_torque, identify_wheel
+
+
+class CalibrationError(RuntimeError):
+    """The calibration could not finish (the wheel ran to its end stop, or it was lost)."""
+
+
+def run_calibration(wheel: SdlWheel, duration_s: float = 10.0, amplitude_nm: float = 0.6,
+                    centring_nm_per_rad: float = 1.0, max_torque_nm: float = 2.0, dt: float = 1e-3,
+                    realtime: bool = True) -> tuple[WheelIdentification, dict]:
+    """Excite ``wheel`` (opened) with the chirp, record, identify; the motor is zero afterwards."""
+    n = int(round(duration_s / dt))
+    t = np.arange(n) * dt
+    chirp = chirp_torque(t, amplitude_nm, duration_s=duration_s)
+    limit = 0.8 * 0.5 * math.radians(wheel.cfg.range_deg)
+    theta = np.empty(n)
+    tau = np.empty(n)
+    clock = PeriodicClock(dt)
+    clock.start()
+    try:
+        for k in range(n):
+            if realtime:
+                clock.wait()
+            theta[k] = wheel.read_angle()
+            if abs(theta[k]) > limit:
+                raise CalibrationError(f"the wheel turned to {math.degrees(theta[k]):.0f} deg, near its end stop; "
+                                       "lower --amplitude, and keep the hands off the wheel")
+            tau[k] = min(max(chirp[k] - centring_nm_per_rad * theta[k], -max_torque_nm), max_torque_nm)
+            wheel.play_raw(tau[k])
+    finally:
+        wheel.zero()
+    ident = identify_wheel(tau, theta, dt)
+    return ident, {"t": t, "theta": theta, "tau": tau}
+
+
+def calibrated_rig(base: RigConfig, ident: WheelIdentification, dt: float) -> RigConfig:
+    """``base`` with its ``[sdl]`` table set from the identification."""
+    data = base.model_dump()
+    sdl = data["sdl"]
+    sdl.update(inertia_kgm2=round(ident.inertia_kgm2, 6), damping_nms_per_rad=round(ident.damping_nms_per_rad, 6),
+               coulomb_nm=round(ident.coulomb_nm, 6), command_delay_ms=round(ident.delay_steps * dt * 1e3, 3),
+               ffb_sign=int(sdl["ffb_sign"] * ident.motor_sign), calibrated=True)
+    return rig_from_dict(data)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def dump_rig(rig: RigConfig, comments: list[str] = ()) -> str:
+    """The rig settings as TOML text (tables of scalars; unset values are left out)."""
+    lines = [f"# {c}" for c in comments]
+    for table, values in rig.model_dump().items():
+        lines.append(f"\n[{table}]")
+        for key, value in values.items():
+            if value is not None:
+                text = f"0x{value:03X}" if key.endswith("_id") else _toml_value(value)
+                lines.append(f"{key} = {text}")
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def write_rig(path: Path, rig: RigConfig, comments: list[str] = ()) -> Path:
+    """Write the rig file atomically."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(dump_rig(rig, comments))
+    tmp.replace(path)
+    return path
+
+
+def simulated_wheel(rig: RigConfig, dt: float = 1e-3, inertia: float = 0.045, damping: float = 0.08,
+                    coulomb: float = 0.03, delay_steps: int = 2):
+    """An :class:`SdlWheel` over a virtual SDL joystick moved by a simulated wheel (no hardware)."""
+    from coopsteer.realtime.devices.simulated import SimulatedHaptic, SimulatedWheel, attach_virtual_wheel
+
+    index, instance = attach_virtual_wheel()
+    physics = SimulatedWheel(inertia, damping, dt, coulomb=coulomb, delay_steps=delay_steps,
+                             range_rad=math.radians(rig.sdl.range_deg))
+    cfg = rig.sdl.model_copy(update={"index": index, "name": ""})
+    factory = lambda js, name: SimulatedHaptic(physics, js, cfg.axis, cfg.full_scale_nm,  # noqa: E731
+                                               cfg.ffb_sign, cfg.axis_sign)
+    return _VirtualSdlWheel(cfg, dt, factory, instance, physics)
+
+
+class _VirtualSdlWheel(SdlWheel):
+    """An :class:`SdlWheel` on a virtual joystick, detached again when closed."""
+
+    def __init__(self, cfg, dt, factory, instance, physics):
+        super().__init__(cfg, dt, haptic_factory=factory)
+        self.instance = instance
+        self.physics = physics
+
+    def _close(self) -> None:
+        from coopsteer.realtime.devices.simulated import detach_virtual
+
+        super()._close()
+        detach_virtual(self.instance)
+
+
+def describe(ident: WheelIdentification, dt: float = 1e-3) -> list[str]:
+    """The identification as comment lines for the rig file."""
+    return [f"calibrated {time.strftime('%Y-%m-%d %H:%M')} by `coopsteer wheel calibrate`",
+            f"I = {ident.inertia_kgm2:.5f} kg*m^2, b = {ident.damping_nms_per_rad:.5f} N*m*s/rad, "
+            f"f_c = {ident.coulomb_nm:.4f} N*m, latency {ident.delay_steps * dt * 1e3:g} ms, R^2 = {ident.r_squared:.4f}"]

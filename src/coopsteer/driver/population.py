@@ -72,14 +72,17 @@ def sample(n: int, seed: int, population: DriverPopulationConfig | None = None) 
     population = population or DriverPopulationConfig()
     out = []
     for i in range(n):
-        rng = np.random.default_rng([seed, 0x5EED, i])
+        # one uniform per parameter from the participant's own stream, mapped through the
+        # truncated normal's quantile function: independent, and stable when parameters are added
+        stream = np.random.SeedSequence(seed, spawn_key=(0x5EED, i))
+        uniforms = np.random.default_rng(stream).random(len(PARAMETERS))
         values = {}
-        for name in PARAMETERS:
+        for name, u in zip(PARAMETERS, uniforms, strict=True):
             d = getattr(population, name)
             if d.sd == 0:
                 values[name] = d.mean
                 continue
             lo, hi = (d.low - d.mean) / d.sd, (d.high - d.mean) / d.sd
-            values[name] = float(truncnorm.rvs(lo, hi, loc=d.mean, scale=d.sd, random_state=rng))
+            values[name] = float(truncnorm.ppf(u, lo, hi, loc=d.mean, scale=d.sd))
         out.append(Participant(id=participant_id(i), **values))
     return out

@@ -48,7 +48,7 @@ from coopsteer.realtime.safety import (
     TorqueLimiter,
 )
 from coopsteer.sim.log import LOG_DTYPE
-from coopsteer.sim.params import VIRTUAL
+from coopsteer.sim.params import HAND_TORQUE, MEASURED_WHEEL, VIRTUAL
 from coopsteer.sim.run import Trial, advance, write_row
 
 #: Why a drive ended without a fault.
@@ -261,10 +261,11 @@ def run_drive(trial: Trial, device: Device, rig: RigConfig, stream: Path, out: P
     s = trial.state[0]
     if device.hand_source != VIRTUAL:
         s["y_ref"] = math.nan  # a person's own reference is not known
-    if device.hand_source == 2:
+    if device.hand_source == MEASURED_WHEEL:  # a real wheel: start where it is; tau_msl is not known
         theta0 = device.initial_angle()
         s["theta"] = theta0
         s["meas_theta"], s["meas_theta_dot"], s["meas_tau_c"] = theta0, 0.0, 0.0
+        s["tau_msl"] = s["w_msl"] = math.nan
     warm_up(trial)
     chunk_rows = max(1, int(0.5 / (dt * int(p["log_every"]))))
     base = dict(meta if meta is not None else trial.metadata())
@@ -336,7 +337,7 @@ def _frames(loop: HapticLoop, view, rig: RigConfig, kind: str, condition: str, a
     trial = loop.trial
     p = trial.params[0]
     speed_kph = float(p["speed_mps"]) * 3.6
-    simulated_wheel = device.hand_source != 2
+    simulated_wheel = device.hand_source != MEASURED_WHEEL
     next_frame = time.perf_counter()
     recent = _recent_timing(loop)
     last_timing = next_frame
@@ -353,7 +354,7 @@ def _frames(loop: HapticLoop, view, rig: RigConfig, kind: str, condition: str, a
         s = snap[0]
         view.draw_scene(s, p, trial.traffic)
         view.draw_hud(speed_kph, float(s["theta"]) if simulated_wheel else None,
-                      float(s["hand_tau"]) if device.hand_source == 1 else None)
+                      float(s["hand_tau"]) if device.hand_source == HAND_TORQUE else None)
         now = time.perf_counter()
         if now - last_timing > 0.5:
             recent, last_timing = _recent_timing(loop), now

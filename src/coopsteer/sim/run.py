@@ -87,8 +87,8 @@ def advance(state, params, traffic, rings, delay, noise, sensor, n_steps):
 
 def trial_seed(seed: int, participant: str, scenario: str, condition: str) -> np.random.SeedSequence:
     """The seed sequence of one trial, derived from the study seed and the trial's identity."""
-    words = [ord(c) for c in f"{participant}|{scenario}"]
-    return np.random.SeedSequence([seed, CONDITION_SEED.get(condition, 9), *words])
+    words = tuple(ord(c) for c in f"{participant}|{scenario}")
+    return np.random.SeedSequence(seed, spawn_key=(CONDITION_SEED.get(condition, 9), *words))
 
 
 @dataclass

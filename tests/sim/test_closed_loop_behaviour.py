@@ -1,0 +1,103 @@
+"""Behaviour of the whole closed loop with the default (calibrated) population (issue: the closed loop).
+
+Every participant of the default study population drives both scenarios in all three
+conditions; the trials are simulated once per module.
+"""
+
+import numpy as np
+import pytest
+
+from coopsteer.config import Settings
+from coopsteer.driver.population import sample
+from coopsteer.scenario import load_scenario
+from coopsteer.study.conduct import StudyPlan
+
+PLAN = StudyPlan(Settings())
+LANE_CHANGES = {"A": 6, "B": 12}
+DELTA_SQ_K0 = 0.3 * 0.5
+
+
+@pytest.fixture(scope="module")
+def trials():
+    from coopsteer.sim.run import Trial, run_trial
+
+    out = {}
+    for scen in ("A", "B"):
+        scenario = load_scenario(scen)
+        for person in PLAN.participants():
+            for cond in ("none", "gain_tuned", "tlc"):
+                result = run_trial(Trial(PLAN.settings.with_condition(cond), person, scenario, PLAN.seed))
+                out[(scen, person.id, cond)] = result
+    return out
+
+
+def lane_change_windows(frame):
+    """(start, end) sample indices of each driver lane change, from the driver's manoeuvre flag."""
+    m = frame["maneuver"].to_numpy()
+    starts = np.flatnonzero(np.diff(m) == 1) + 1
+    ends = np.flatnonzero(np.diff(m) == -1) + 1
+    return list(zip(starts, ends, strict=True))
+
+
+def test_every_trial_completes_without_collision(trials):
+    for (scen, pid, cond), r in trials.items():
+        meta = r.meta
+        assert meta["completed"], (scen, pid, cond)
+        assert meta["collisions"] == 0, (scen, pid, cond)
+        assert meta["lane_changes"] == LANE_CHANGES[scen], (scen, pid, cond, meta["lane_changes"])
+        end = r.to_pandas().iloc[-1]
+        assert abs(end["y"]) < 1.5, (scen, pid, cond, end["y"])  # the CG is in the travel lane
+
+
+def test_none_condition_has_no_assist_torque(trials):
+    for (scen, pid, cond), r in trials.items():
+        if cond == "none":
+            frame = r.to_pandas()
+            assert (frame["tau_das"] == 0).all()
+            assert (frame["K"] == 0).all()
+            # the estimator still runs and is logged
+            assert frame["w_c"].abs().max() > 0
+
+
+def test_gain_tuned_lane_change_runs_through_state_ii_and_switches(trials):
+    for (scen, pid, cond), r in trials.items():
+        if cond != "gain_tuned":
+            continue
+        frame = r.to_pandas()
+        windows = lane_change_windows(frame)
+        assert len(windows) == LANE_CHANGES[scen]
+        for i0, i1 in windows:
+            w = frame.iloc[i0 : i1 + 300]  # the change and 3 s after it
+            direction = np.sign(w["y_ref"].iloc[-1] - w["y_ref"].iloc[0])
+            assert (w["state"] == 2).any(), (scen, pid, w["t"].iloc[0])
+            assert w["K"].min() <= DELTA_SQ_K0, (scen, pid, w["t"].iloc[0], w["K"].min())
+            steps = np.diff(w["y_d"].to_numpy())
+            moved = steps[steps != 0]
+            assert moved.size == 1 and np.sign(moved[0]) == direction, (scen, pid, w["t"].iloc[0], moved)
+            after = np.flatnonzero(steps != 0)[0]
+            assert (w["state"].iloc[after:] == 1).any(), (scen, pid, w["t"].iloc[0])
+
+
+def test_tlc_switches_only_below_the_threshold(trials):
+    for (scen, pid, cond), r in trials.items():
+        if cond != "tlc":
+            continue
+        frame = r.to_pandas()
+        switch_rows = np.flatnonzero(np.diff(frame["y_d"].to_numpy()) != 0) + 1
+        assert switch_rows.size >= LANE_CHANGES[scen]
+        assert (frame["tlc"].to_numpy()[switch_rows] < 1.5).all()
+        assert (frame["K"].iloc[1:] == 0.5).all()
+
+
+def test_a_seed_reproduces_a_trial_and_another_seed_does_not():
+    from coopsteer.sim.run import Trial, run_trial
+
+    person = sample(1, 3)[0]
+
+    def log(seed):
+        trial = Trial(Settings(), person, load_scenario("A"), seed, duration_s=20.0)
+        return run_trial(trial).log
+
+    a, b, c = log(11), log(11), log(12)
+    assert a.tobytes() == b.tobytes()
+    assert a.tobytes() != c.tobytes()

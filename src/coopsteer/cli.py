@@ -145,6 +145,41 @@ def metrics(
         typer.echo(f"wrote {out}")
 
 
+CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")
+
+
+@app.command()
+@reports_errors
+def calibrate(
+    participants: Annotated[int, typer.Option(help="virtual participants per evaluation")] = 10,
+    seed: Annotated[int, typer.Option(help="seed of the calibration population")] = 1,
+    evals: Annotated[int, typer.Option(help="Nelder-Mead evaluations; 0 only scores the settings")] = 0,
+    param: Annotated[list[str] | None, typer.Option(
+        help="a parameter to fit: driver.<name> (its mean) or <table>.<field>; repeatable")] = None,
+    config: ConfigOpt = None,
+):
+    """Score (and optionally fit) the driver population against the paper's Scenario A values."""
+    from coopsteer.study.calibrate import calibrate as fit
+    from coopsteer.study.calibrate import current_value, evaluate
+
+    settings = settings_from(config)
+    names = list(param or CALIBRATED)
+    for name in names:
+        try:
+            current_value(settings, name)
+        except (AttributeError, ValueError):
+            raise UserError(f"--param {name!r} is not a setting; use driver.<parameter> or e.g. "
+                            "vehicle.feel_factor") from None
+    if evals > 0:
+        best, value, table, followed = fit(settings, names, participants, seed, evals)
+        typer.echo("fitted: " + ", ".join(f"{k} = {v:.4g}" for k, v in best.items()))
+    else:
+        value, table, followed = evaluate(settings, participants, seed)
+    pivot = table.pivot(index="metric", columns="condition", values="mean")
+    typer.echo(pivot.round(3).to_string())
+    typer.echo(f"loss {value:.2f}; gain-tuned lane changes followed by the target switch: {followed:.1%}")
+
+
 def _register_realtime() -> None:
     try:
         from coopsteer.realtime.commands import drive, wheel_app

@@ -347,8 +347,10 @@ def build_outputs_if_available(folder: Path, echo=print) -> bool:
     """Call :func:`coopsteer.study.report.build_outputs` on ``folder`` if it exists; True if it ran."""
     try:
         from coopsteer.study import report
-    except ImportError:
-        return False
+    except ModuleNotFoundError as exc:
+        if exc.name in ("coopsteer.study.report", "coopsteer.study"):
+            return False
+        raise
     build = getattr(report, "build_outputs", None)
     if build is None:
         return False

@@ -1,0 +1,125 @@
+"""`coopsteer drive` and `coopsteer wheel calibrate` from the command line."""
+
+import json
+
+import pytest
+import typer
+from typer.testing import CliRunner
+
+from coopsteer.realtime.commands import drive, wheel_app
+from coopsteer.realtime.config import load_rig
+
+
+@pytest.fixture
+def cli():
+    app = typer.Typer()
+    app.command()(drive)
+    app.add_typer(wheel_app, name="wheel")
+    runner = CliRunner()
+    return lambda *args: runner.invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture
+def patient(tmp_path):
+    path = tmp_path / "patient.toml"
+    path.write_text("[loop]\nstall_limit_ms = 250.0\n")
+    return path
+
+
+def test_headless_virtual_drive_writes_timing(cli, tmp_path, patient):
+    out = tmp_path / "run"
+    result = cli("drive", "--headless", "--device", "virtual", "--duration", 0.5, "--out", out, "--rig", patient)
+    assert result.exit_code == 0, result.output
+    timing = json.loads((out / "timing.json").read_text())
+    for key in ("period_mean_ms", "period_p50_ms", "period_p99_ms", "period_max_ms", "overruns", "count",
+                "cpu_share_loop"):
+        assert key in timing
+    assert timing["count"] == 499 and timing["overrun_threshold_ms"] == 2.0
+    assert (out / "logs" / "A-free-gain_tuned.parquet").exists()
+    assert json.loads((out / "manifest.json").read_text())["device"] == "virtual"
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--device", "joystick"], "unknown device 'joystick'"),
+    (["--device", "keyboard", "--headless"], "drop --headless"),
+    (["--scenario", "Z"], "no scenario 'Z'"),
+    (["--participant", "7"], "like P01"),
+    (["--condition", "fast"], "unknown condition 'fast'"),
+    (["--duration", -1], "--duration -1.0 is not a positive"),
+    (["--max-torque", 99], "safety.max_torque_nm"),
+    (["--device", "can", "--can-interface", "nosuchbus"], "CAN interface 'nosuchbus' is not available"),
+    (["--device", "sdl", "--wheel", "NoSuchWheel"], "SDL"),
+])
+def test_bad_input_is_one_line_and_exit_code_2(cli, tmp_path, args, words):
+    out = tmp_path / "never"
+    result = cli("drive", "--headless", "--device", "virtual", "--out", out, *args)
+    assert result.exit_code == 2
+    err = result.stderr.strip()
+    assert err.startswith("error: ") and words in err and "\n" not in err
+    assert "Traceback" not in result.output
+    assert not out.exists()  # nothing written
+
+
+def test_a_second_run_into_a_full_folder_is_refused_and_keeps_it(cli, tmp_path, patient):
+    out = tmp_path / "run"
+    args = ("drive", "--headless", "--device", "virtual", "--duration", 0.2, "--out", out, "--rig", patient)
+    assert cli(*args).exit_code == 0
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    again = cli(*args)
+    assert again.exit_code == 2 and "--resume" in again.stderr
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+
+
+def test_a_lost_can_rig_exits_1_and_keeps_the_log(cli, tmp_path, patient):
+    import threading
+    import uuid
+
+    from coopsteer.realtime.config import CanRigConfig
+    from coopsteer.realtime.devices.can_rig import SimulatedCanRig
+    from coopsteer.realtime.devices.simulated import SimulatedWheel
+
+    channel = f"cli-{uuid.uuid4().hex[:8]}"
+    sim = SimulatedCanRig(CanRigConfig(interface="virtual", channel=channel), SimulatedWheel()).start()
+    done = threading.Event()
+
+    def silence_after_300_commands():
+        while not done.is_set() and len(sim.commands) < 300:
+            done.wait(0.01)
+        sim.go_silent()
+
+    watcher = threading.Thread(target=silence_after_300_commands)
+    watcher.start()
+    out = tmp_path / "run"
+    try:
+        result = cli("drive", "--headless", "--device", "can", "--can-interface", "virtual", "--can-channel", channel,
+                     "--duration", 3, "--out", out, "--rig", patient)
+    finally:
+        done.set()
+        watcher.join()
+        sim.stop()
+    assert result.exit_code == 1
+    assert "stopped: " in result.stderr and "zero torque commanded" in result.stderr
+    assert sim.commands[-1] == (0.0, False)
+    [log] = list((out / "aborted").glob("*.parquet"))
+    assert log.name.startswith("A-free-gain_tuned")
+    assert json.loads((out / "manifest.json").read_text())["status"] == "stopped"
+
+
+def test_calibrating_a_simulated_wheel(cli, tmp_path):
+    out = tmp_path / "rig.toml"
+    result = cli("wheel", "calibrate", "--device", "simulated", "--duration", 4, "--out", out)
+    assert result.exit_code == 0, result.output
+    rig = load_rig(out)  # a rig file that `drive --rig` reads
+    assert rig.sdl.calibrated
+    assert rig.sdl.inertia_kgm2 == pytest.approx(0.045, rel=0.05)
+    assert rig.sdl.damping_nms_per_rad == pytest.approx(0.08, rel=0.1)
+    assert rig.sdl.coulomb_nm == pytest.approx(0.03, abs=0.01)
+    assert rig.sdl.command_delay_ms == pytest.approx(2.0)
+    assert "R^2" in out.read_text()
+
+
+def test_calibrate_refuses_bad_values(cli, tmp_path):
+    result = cli("wheel", "calibrate", "--device", "simulated", "--amplitude", 9, "--out", tmp_path / "r.toml")
+    assert result.exit_code == 2 and "--amplitude 9.0 is out of range" in result.stderr
+    result = cli("wheel", "calibrate", "--device", "can")
+    assert result.exit_code == 2 and "cannot calibrate device 'can'" in result.stderr

@@ -1,0 +1,90 @@
+"""The log stream: readable while written and after a crash, then the one Parquet log format."""
+
+import time
+
+import numpy as np
+import pytest
+
+from coopsteer.realtime.logger import StreamLogger, finalize, read_stream, recover
+from coopsteer.sim.log import LOG_DTYPE, NAMES, read_parquet
+from coopsteer.sim.params import initial_state
+
+
+def fill(logger, n, t0=0.0):
+    s = initial_state()[0]
+    for i in range(n):
+        s["t"] = t0 + 0.01 * i
+        s["status"] = 1 + i % 4
+        logger.row(s)
+
+
+def wait_for(logger, batches):
+    for _ in range(200):
+        if logger.batches >= batches:
+            return
+        time.sleep(0.01)
+    raise AssertionError("the writer did not write")
+
+
+def test_full_chunks_are_on_disk_while_driving(tmp_path):
+    logger = StreamLogger(tmp_path / "d.arrows", {"participant": "P01"}, chunk_rows=10).start()
+    fill(logger, 35)
+    wait_for(logger, 3)
+    log, meta, _ = read_stream(tmp_path / "d.arrows")  # as a crash would leave it
+    assert len(log) == 30 and meta == {"participant": "P01"}
+    assert log.dtype == LOG_DTYPE and log["t"][-1] == pytest.approx(0.29)
+    logger.close()
+    log, _, complete = read_stream(tmp_path / "d.arrows")
+    assert len(log) == 35 and complete
+
+
+def test_a_stream_cut_off_mid_write_keeps_its_whole_batches(tmp_path):
+    logger = StreamLogger(tmp_path / "d.arrows", {}, chunk_rows=10).start()
+    fill(logger, 40)
+    logger.close()
+    raw = (tmp_path / "d.arrows").read_bytes()
+    (tmp_path / "cut.arrows").write_bytes(raw[: len(raw) - 300])
+    log, _, complete = read_stream(tmp_path / "cut.arrows")
+    assert not complete and len(log) in (20, 30)
+    assert np.array_equal(log["state"], (np.arange(len(log)) % 4 + 1))
+
+
+def test_finalize_writes_the_offline_schema_and_removes_the_stream(tmp_path):
+    logger = StreamLogger(tmp_path / "d.arrows", {"seed": 3}, chunk_rows=8).start()
+    fill(logger, 20)
+    logger.close()
+    path = finalize(tmp_path / "d.arrows", tmp_path / "logs" / "x.parquet", {"completed": True})
+    frame, meta = read_parquet(path)
+    assert list(frame.columns) == list(NAMES) and len(frame) == 20
+    assert meta == {"seed": 3, "completed": True, "stream_complete": True}
+    assert str(frame.dtypes["state"]) == "int8" and not (tmp_path / "d.arrows").exists()
+
+
+def test_recover_converts_streams_left_by_a_crash(tmp_path):
+    logger = StreamLogger(tmp_path / ".streams" / "A-P01-tlc.arrows", {"condition": "tlc"}, chunk_rows=5).start()
+    fill(logger, 12)
+    wait_for(logger, 2)  # the process "dies" here: no close
+    (tmp_path / "aborted").mkdir()
+    (tmp_path / "aborted" / "A-P01-tlc.parquet").write_bytes(b"an older aborted log")
+    [path] = recover(tmp_path)
+    assert path.parent.name == "aborted" and path.name != "A-P01-tlc.parquet"  # nothing overwritten
+    frame, meta = read_parquet(path)
+    assert len(frame) == 10 and meta["recovered"] and meta["condition"] == "tlc"
+    logger.close()
+
+
+def test_a_failing_writer_is_reported_to_the_haptic_thread(tmp_path):
+    logger = StreamLogger(tmp_path / "d.arrows", {}, chunk_rows=2).start()
+
+    def broken(chunk, n):
+        raise OSError("disk full")
+
+    logger._batch = broken
+    fill(logger, 2)
+    for _ in range(200):
+        if logger.error is not None:
+            break
+        time.sleep(0.01)
+    with pytest.raises(RuntimeError, match="log writer failed: disk full"):
+        fill(logger, 1)
+    logger.close()

@@ -1,0 +1,53 @@
+"""The real-time loop runs the offline step: same log, same schema; the log is written as it goes."""
+
+import numpy as np
+import pytest
+
+from coopsteer.realtime.devices.virtual import VirtualDevice
+from coopsteer.realtime.loop import DURATION, run_drive
+from coopsteer.sim.log import COLUMNS, read_parquet
+from coopsteer.sim.run import run_trial
+
+
+def test_virtual_drive_equals_the_offline_simulation(tmp_path, rig, make_trial):
+    trial = make_trial(duration_s=1.0)
+    result = run_drive(trial, VirtualDevice(), rig, tmp_path / "s.arrows", tmp_path / "rt.parquet")
+    assert result.fault is None and result.end_reason == DURATION
+    online, meta = read_parquet(result.path)
+    offline = run_trial(make_trial(duration_s=1.0)).to_pandas()
+    assert list(online.columns) == [c[0] for c in COLUMNS]
+    assert online.shape == offline.shape == (101, len(COLUMNS))
+    for name in online.columns:  # bit for bit: the same compiled step, the same seed
+        np.testing.assert_array_equal(online[name].to_numpy(), offline[name].to_numpy(), err_msg=name)
+    assert (online.dtypes == offline.dtypes).all()
+    assert meta["realtime"] is True and meta["hand_source"] == "virtual"
+    assert meta["condition"] == "gain_tuned" and meta["steps"] == 1000
+    assert meta["timing"]["count"] == 999
+    assert not (tmp_path / "s.arrows").exists()  # the stream became the Parquet log
+
+
+def test_a_drive_ends_when_the_scenario_is_done(tmp_path, rig, make_trial):
+    trial = make_trial(duration_s=5.0)
+    trial.state[0]["done"] = 0
+    # an empty road with a short settle time: the step marks the trial done after 0.3 s
+    trial.traffic = trial.traffic[:0]
+    trial.params[0]["settle_s"] = 0.3
+    result = run_drive(trial, VirtualDevice(), rig, tmp_path / "s.arrows", tmp_path / "x.parquet")
+    assert result.end_reason == "done" and result.completed
+    assert result.meta["duration_s"] == pytest.approx(0.3, abs=0.02)
+
+
+def test_the_loop_computes_and_limits_the_motor_command(tmp_path, make_trial):
+    from coopsteer.realtime.config import rig_from_dict
+
+    rig = rig_from_dict({"loop": {"stall_limit_ms": 250.0}, "safety": {"max_torque_nm": 0.05,
+                                                                       "max_rate_nm_per_s": 5.0}})
+    dev = VirtualDevice(keep_commands=True)
+    trial = make_trial(duration_s=0.6)
+    trial.state[0]["y"] = 1.0  # off the lane centre: the assist pushes
+    result = run_drive(trial, dev, rig, tmp_path / "s.arrows", tmp_path / "x.parquet")
+    cmd = np.array(dev.commands[: dev.sent])  # the commands of the ticks; then zero at once at the end
+    assert np.abs(cmd).max() == pytest.approx(0.05)
+    assert np.abs(np.diff(cmd)).max() <= 5.0 * 1e-3 + 1e-12
+    assert result.meta["safety"]["limited_steps"] > 0
+    assert dev.commands[-1] == 0.0

@@ -1,0 +1,123 @@
+"""The virtual study: folder layout, Table 2, resume after an interruption, reproducibility."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from coopsteer.config import ConfigError, Settings, settings_from_dict
+from coopsteer.sim.log import read_parquet
+from coopsteer.study import conduct
+from coopsteer.study.conduct import StudyPlan, run_study
+from coopsteer.study.design import condition_order, design
+from coopsteer.study.report import build_outputs
+from coopsteer.study.table import paper_scenario_a
+
+PLAN = StudyPlan(Settings(), scenarios=("A",), n_participants=2, seed=7)
+PAPER = paper_scenario_a()
+
+
+@pytest.fixture(scope="module")
+def study_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    run_study(out, PLAN, progress=False)
+    build_outputs(out)
+    return out
+
+
+def test_order_is_a_seeded_permutation_of_the_three_conditions():
+    orders = {condition_order(f"P{i:02d}", "A", 1) for i in range(1, 30)}
+    assert all(sorted(o) == ["gain_tuned", "none", "tlc"] for o in orders)
+    assert len(orders) > 1  # not the same order for everyone
+    assert condition_order("P01", "A", 1) == condition_order("P01", "A", 1)
+    specs = design(("A", "B"), ["P01", "P02"], 3)
+    assert len(specs) == 12 and len({s.log_name for s in specs}) == 12
+
+
+def test_folder_holds_every_output(study_dir):
+    for name in ("manifest.json", "metrics.csv", "table2.csv", "table2.md", "stats.csv", "report.html"):
+        assert (study_dir / name).is_file(), name
+    assert len(list((study_dir / "logs").glob("*.parquet"))) == 6
+    figs = {p.name for p in (study_dir / "figures").glob("*.png")}
+    assert {"fig7_rms_e.png", "fig8_rms_tau_c.png", "fig9_max_abs_tau_c.png", "fig10_srr.png",
+            "fig11_max_abs_theta.png"} <= figs
+    assert any(n.startswith("fig5_A_") for n in figs)
+    manifest = json.loads((study_dir / "manifest.json").read_text())
+    assert manifest["seed"] == 7 and manifest["version"] and manifest["settings"]["assist"]["k0_nm_per_m"] == 0.5
+    html = (study_dir / "report.html").read_text()
+    assert "data:image/png;base64," in html and "Table 2" in html
+
+
+def test_table2_has_the_papers_columns_units_and_one_row_per_cell(study_dir):
+    table = pd.read_csv(study_dir / "table2.csv")
+    assert list(table.columns) == ["scenario", "condition", "metric", "unit", "mean", "sd", "n"]
+    core = table[table["metric"].isin(PAPER["metric"].unique())]
+    assert len(core) == 15
+    merged = PAPER.merge(core, on=["condition", "metric"], suffixes=("_p", "_s"))
+    assert (merged["unit_p"] == merged["unit_s"]).all()
+    assert (core["n"] == 2).all()
+    metrics = pd.read_csv(study_dir / "metrics.csv")
+    assert len(metrics) == 6
+    cell = metrics[metrics["condition"] == "none"]["rms_e"]
+    assert core.set_index(["condition", "metric"]).loc[("none", "rms_e"), "mean"] == pytest.approx(cell.mean())
+
+
+def test_same_settings_and_seed_give_an_identical_table(study_dir, tmp_path):
+    again = tmp_path / "again"
+    run_study(again, PLAN, progress=False)
+    build_outputs(again)
+    assert (again / "table2.csv").read_bytes() == (study_dir / "table2.csv").read_bytes()
+
+
+def test_a_killed_study_resumes_without_redoing_finished_trials(tmp_path, monkeypatch):
+    out = tmp_path / "s"
+    real = conduct.run_spec
+    calls = []
+
+    def dies_on_third(plan, spec, participants, folder):
+        calls.append(spec.log_name)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(plan, spec, participants, folder)
+
+    monkeypatch.setattr(conduct, "run_spec", dies_on_third)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(out, PLAN, progress=False)
+    done = sorted(p.name for p in (out / "logs").iterdir())
+    assert len(done) == 2 and all(n.endswith(".parquet") for n in done)  # no half-written file
+    stamps = {n: (out / "logs" / n).stat().st_mtime_ns for n in done}
+    monkeypatch.setattr(conduct, "run_spec", real)
+    summary = run_study(out, PLAN, progress=False)
+    assert summary == {"trials": 6, "simulated": 4, "skipped": 2}
+    assert {n: (out / "logs" / n).stat().st_mtime_ns for n in done} == stamps
+
+
+def test_an_interrupted_write_leaves_no_file(tmp_path, monkeypatch):
+    import pyarrow.parquet as pq
+
+    from coopsteer.sim import log as logmod
+
+    def breaks(table, where, **kw):
+        with open(where, "wb") as f:
+            f.write(b"PAR1 half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pq, "write_table", breaks)
+    with pytest.raises(KeyboardInterrupt):
+        logmod.write_parquet(pd.DataFrame({"t": [0.0, 0.1]}), tmp_path / "x.parquet", {})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_of_another_study_is_refused(study_dir):
+    other = StudyPlan(settings_from_dict({"assist": {"k0_nm_per_m": 0.7}}), ("A",), 2, 7)
+    with pytest.raises(ConfigError, match="other settings"):
+        run_study(study_dir, other, progress=False)
+
+
+def test_logs_carry_settings_seed_and_version(study_dir):
+    path = next((study_dir / "logs").glob("A-P01-gain_tuned.parquet"))
+    frame, meta = read_parquet(path)
+    assert meta["seed"] == 7 and meta["condition"] == "gain_tuned" and meta["participant"] == "P01"
+    assert meta["settings"]["estimator"]["window_s"] == 0.5 and "version" in meta
+    assert meta["completed"] and meta["position"] in (0, 1, 2)
+    assert frame["state"].dtype == "int8"

@@ -1,0 +1,98 @@
+"""The command line: what it writes, and one clear line with exit code 2 for bad input."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from coopsteer.cli import app
+from coopsteer.sim.log import read_parquet
+
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def assert_user_error(result, *words):
+    assert result.exit_code == 2, result.output
+    text = result.output.strip()
+    assert text.startswith("coopsteer: ") and "Traceback" not in text, text
+    assert len(text.splitlines()) == 1, text
+    for w in words:
+        assert w in text, (w, text)
+
+
+def test_run_writes_a_log_and_a_figure(tmp_path):
+    out, png = tmp_path / "run.parquet", tmp_path / "run.png"
+    result = invoke("run", "--scenario", "A", "--condition", "tlc", "--participant", 2, "--seed", 7,
+                    "--out", out, "--plot", png)
+    assert result.exit_code == 0, result.output
+    frame, meta = read_parquet(out)
+    assert meta["condition"] == "tlc" and meta["participant"] == "P02" and meta["seed"] == 7
+    assert png.stat().st_size > 10_000
+    assert frame["t"].is_monotonic_increasing
+
+
+def test_bad_condition_and_participant(tmp_path):
+    assert_user_error(invoke("run", "--condition", "haptic", "--out", tmp_path / "x.parquet"), "haptic", "none")
+    assert_user_error(invoke("run", "--participant", 0, "--out", tmp_path / "x.parquet"), "--participant")
+    assert not (tmp_path / "x.parquet").exists()
+
+
+def test_unknown_key_and_out_of_range_value_in_settings(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[assist]\nk0 = 0.5\n")
+    assert_user_error(invoke("run", "--config", bad, "--out", tmp_path / "x.parquet"), "assist.k0")
+    bad.write_text("[steering]\nwheel_inertia_kgm2 = -0.1\n")
+    assert_user_error(invoke("run", "--config", bad, "--out", tmp_path / "x.parquet"), "wheel_inertia_kgm2",
+                      "-0.1")
+    assert_user_error(invoke("run", "--config", tmp_path / "none.toml"), "does not exist")
+
+
+def test_bad_scenario_file(tmp_path):
+    scen = tmp_path / "s.toml"
+    scen.write_text('name = "X"\n[[vehicle]]\nid = "a"\nx_m = 50.0\nspeed_kph = 40.0\nlane = 3\n')
+    assert_user_error(invoke("run", "--scenario", scen, "--out", tmp_path / "x.parquet"), "lane 3")
+    scen.write_text('name = "X"\n[[vehicle]]\nid = "a"\nx_m = 50.0\nspeed_kph = -40.0\n')
+    assert_user_error(invoke("run", "--scenario", scen), "speed_kph")
+    scen.write_text('name = "X"\n[[vehicle]]\nid = "a"\nx_m = 50.0\nspeed_kph = 40.0\n'
+                    '[[vehicle]]\nid = "b"\nx_m = 52.0\nspeed_kph = 40.0\n')
+    assert_user_error(invoke("run", "--scenario", scen), "overlap")
+    assert_user_error(invoke("run", "--scenario", "Z"), "no scenario")
+
+
+def synthetic_log(n=2000, dt=0.01):
+    t = np.arange(n) * dt
+    return pd.DataFrame({"t": t, "y": 0.1 * np.sin(t), "theta": 0.01 * np.sin(3 * t), "tau_c": 0.1 * np.cos(t)})
+
+
+def test_metrics_on_own_csv_logs_and_their_errors(tmp_path):
+    good = tmp_path / "good.csv"
+    synthetic_log().to_csv(good, index=False)
+    out = tmp_path / "scores.csv"
+    result = invoke("metrics", good, "--out", out)
+    assert result.exit_code == 0, result.output
+    scores = pd.read_csv(out)
+    assert scores.loc[0, "rms_e"] == pytest.approx(0.1 / np.sqrt(2), rel=0.02)
+
+    missing = tmp_path / "missing.csv"
+    synthetic_log().drop(columns=["tau_c"]).to_csv(missing, index=False)
+    assert_user_error(invoke("metrics", missing), "tau_c")
+    nan = tmp_path / "nan.csv"
+    frame = synthetic_log()
+    frame.loc[100, "y"] = np.nan
+    frame.to_csv(nan, index=False)
+    assert_user_error(invoke("metrics", nan), "y")
+    back = tmp_path / "back.csv"
+    frame = synthetic_log()
+    frame.loc[50, "t"] = 0.0
+    frame.to_csv(back, index=False)
+    assert_user_error(invoke("metrics", back), "t")
+    assert_user_error(invoke("metrics", tmp_path / "nothing.parquet"), "does not exist")
+
+
+def test_study_refuses_bad_counts(tmp_path):
+    assert_user_error(invoke("study", "--out", tmp_path / "s", "--participants", 0), "--participants")
+    assert not (tmp_path / "s").exists()

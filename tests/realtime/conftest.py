@@ -40,12 +40,19 @@ def rig():
 def make_trial():
     """A short trial of Scenario A for a given hand source and duration."""
 
-    def make(hand_source: int = VIRTUAL, duration_s: float = 1.0, condition: str = "gain_tuned", seed: int = 7):
-        return Trial(Settings().with_condition(condition), sample(1, seed)[0], load_scenario("A"), seed,
-                     hand_source=hand_source, duration_s=duration_s)
+    def make(
+        hand_source: int = VIRTUAL, duration_s: float = 1.0, condition: str = "gain_tuned", seed: int = 7
+    ):
+        return Trial(
+            Settings().with_condition(condition),
+            sample(1, seed)[0],
+            load_scenario("A"),
+            seed,
+            hand_source=hand_source,
+            duration_s=duration_s,
+        )
 
     return make
-
 
 
 class FaultyDevice(VirtualDevice):

@@ -28,7 +28,9 @@ def test_the_angle_frame_layout():
     # 0.5 rad = 500000 urad = 0x0007A120, little-endian; -1.25 rad/s = -1250 = 0xFB1E; counter 7; status 1
     assert encode_angle(0.5, -1.25, 7, 1) == bytes([0x20, 0xA1, 0x07, 0x00, 0x1E, 0xFB, 0x07, 0x01])
     theta, rate, counter, status = decode_angle(encode_angle(-3.25, 12.5, 300, 5))
-    assert theta == pytest.approx(-3.25) and rate == pytest.approx(12.5) and (counter, status) == (300 % 256, 5)
+    assert (
+        theta == pytest.approx(-3.25) and rate == pytest.approx(12.5) and (counter, status) == (300 % 256, 5)
+    )
 
 
 def test_the_torque_and_command_frame_layouts():
@@ -54,8 +56,13 @@ def test_a_drive_with_the_torque_sensor(tmp_path, rig, make_trial, can_cfg):
     dev = CanRig(can_cfg)
     try:
         dev.open()
-        result = run_drive(make_trial(MEASURED_WHEEL, duration_s=1.0), dev, rig, tmp_path / "s.arrows",
-                           tmp_path / "c.parquet")
+        result = run_drive(
+            make_trial(MEASURED_WHEEL, duration_s=1.0),
+            dev,
+            rig,
+            tmp_path / "s.arrows",
+            tmp_path / "c.parquet",
+        )
     finally:
         dev.close()
         sim.stop()
@@ -80,14 +87,24 @@ def test_a_lost_rig_or_its_emergency_stop(tmp_path, rig, make_trial, can_cfg, ho
     try:
         dev.open()
         trigger = sim.go_silent if how == "silent" else sim.press_estop
-        result = run_drive(make_trial(MEASURED_WHEEL, duration_s=1.5), dev, rig, tmp_path / "s.arrows",
-                           tmp_path / "c.parquet", tmp_path / "f.parquet",
-                           on_start=lambda loop: threading.Timer(0.4, trigger).start())
+        result = run_drive(
+            make_trial(MEASURED_WHEEL, duration_s=1.5),
+            dev,
+            rig,
+            tmp_path / "s.arrows",
+            tmp_path / "c.parquet",
+            tmp_path / "f.parquet",
+            on_start=lambda loop: threading.Timer(0.4, trigger).start(),
+        )
         dev.close()
     finally:
         sim.stop()
     assert result.fault.kind == DEVICE_LOST
-    assert ("no frame" in result.fault.message) if how == "silent" else ("emergency stop" in result.fault.message)
+    assert (
+        ("no frame" in result.fault.message)
+        if how == "silent"
+        else ("emergency stop" in result.fault.message)
+    )
     assert sim.commands[-1] == (0.0, False)
     log, _ = read_parquet(result.path)
     assert 20 < len(log) < 100 and log["t"].iloc[-1] < 1.0

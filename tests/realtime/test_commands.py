@@ -28,28 +28,40 @@ def patient(tmp_path):
 
 def test_headless_virtual_drive_writes_timing(cli, tmp_path, patient):
     out = tmp_path / "run"
-    result = cli("drive", "--headless", "--device", "virtual", "--duration", 0.5, "--out", out, "--rig", patient)
+    result = cli(
+        "drive", "--headless", "--device", "virtual", "--duration", 0.5, "--out", out, "--rig", patient
+    )
     assert result.exit_code == 0, result.output
     timing = json.loads((out / "timing.json").read_text())
-    for key in ("period_mean_ms", "period_p50_ms", "period_p99_ms", "period_max_ms", "overruns", "count",
-                "cpu_share_loop"):
+    for key in (
+        "period_mean_ms",
+        "period_p50_ms",
+        "period_p99_ms",
+        "period_max_ms",
+        "overruns",
+        "count",
+        "cpu_share_loop",
+    ):
         assert key in timing
     assert timing["count"] == 499 and timing["overrun_threshold_ms"] == 2.0
     assert (out / "logs" / "A-free-gain_tuned.parquet").exists()
     assert json.loads((out / "manifest.json").read_text())["device"] == "virtual"
 
 
-@pytest.mark.parametrize("args, words", [
-    (["--device", "joystick"], "unknown device 'joystick'"),
-    (["--device", "keyboard", "--headless"], "drop --headless"),
-    (["--scenario", "Z"], "no scenario 'Z'"),
-    (["--participant", "7"], "like P01"),
-    (["--condition", "fast"], "unknown condition 'fast'"),
-    (["--duration", -1], "--duration -1.0 is not a positive"),
-    (["--max-torque", 99], "safety.max_torque_nm"),
-    (["--device", "can", "--can-interface", "nosuchbus"], "CAN interface 'nosuchbus' is not available"),
-    (["--device", "sdl", "--wheel", "NoSuchWheel"], "SDL"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--device", "joystick"], "unknown device 'joystick'"),
+        (["--device", "keyboard", "--headless"], "drop --headless"),
+        (["--scenario", "Z"], "no scenario 'Z'"),
+        (["--participant", "7"], "like P01"),
+        (["--condition", "fast"], "unknown condition 'fast'"),
+        (["--duration", -1], "--duration -1.0 is not a positive"),
+        (["--max-torque", 99], "safety.max_torque_nm"),
+        (["--device", "can", "--can-interface", "nosuchbus"], "CAN interface 'nosuchbus' is not available"),
+        (["--device", "sdl", "--wheel", "NoSuchWheel"], "SDL"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_code_2(cli, tmp_path, args, words):
     out = tmp_path / "never"
     result = cli("drive", "--headless", "--device", "virtual", "--out", out, *args)
@@ -91,8 +103,22 @@ def test_a_lost_can_rig_exits_1_and_keeps_the_log(cli, tmp_path, patient):
     watcher.start()
     out = tmp_path / "run"
     try:
-        result = cli("drive", "--headless", "--device", "can", "--can-interface", "virtual", "--can-channel", channel,
-                     "--duration", 3, "--out", out, "--rig", patient)
+        result = cli(
+            "drive",
+            "--headless",
+            "--device",
+            "can",
+            "--can-interface",
+            "virtual",
+            "--can-channel",
+            channel,
+            "--duration",
+            3,
+            "--out",
+            out,
+            "--rig",
+            patient,
+        )
     finally:
         done.set()
         watcher.join()
@@ -119,7 +145,9 @@ def test_calibrating_a_simulated_wheel(cli, tmp_path):
 
 
 def test_calibrate_refuses_bad_values(cli, tmp_path):
-    result = cli("wheel", "calibrate", "--device", "simulated", "--amplitude", 9, "--out", tmp_path / "r.toml")
+    result = cli(
+        "wheel", "calibrate", "--device", "simulated", "--amplitude", 9, "--out", tmp_path / "r.toml"
+    )
     assert result.exit_code == 2 and "--amplitude 9.0 is out of range" in result.stderr
     result = cli("wheel", "calibrate", "--device", "can")
     assert result.exit_code == 2 and "cannot calibrate device 'can'" in result.stderr

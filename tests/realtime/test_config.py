@@ -18,14 +18,17 @@ def test_set_limits_override_the_defaults():
     assert rig.safety.resolved("sdl") == (1.5, SAFETY_DEFAULTS["sdl"][1])
 
 
-@pytest.mark.parametrize("table, key, value, words", [
-    ("safety", "max_torque_nm", 25.0, "safety.max_torque_nm"),
-    ("safety", "max_rate_nm_per_s", -1.0, "safety.max_rate_nm_per_s"),
-    ("loop", "stall_limit_ms", 0.5, "loop.stall_limit_ms"),
-    ("sdl", "axis_sign", 2, "sdl.axis_sign"),
-    ("can", "angle_id", 0x800, "can.angle_id"),
-    ("view", "hfov_deg", 200, "view.hfov_deg"),
-])
+@pytest.mark.parametrize(
+    "table, key, value, words",
+    [
+        ("safety", "max_torque_nm", 25.0, "safety.max_torque_nm"),
+        ("safety", "max_rate_nm_per_s", -1.0, "safety.max_rate_nm_per_s"),
+        ("loop", "stall_limit_ms", 0.5, "loop.stall_limit_ms"),
+        ("sdl", "axis_sign", 2, "sdl.axis_sign"),
+        ("can", "angle_id", 0x800, "can.angle_id"),
+        ("view", "hfov_deg", 200, "view.hfov_deg"),
+    ],
+)
 def test_bad_values_name_the_field(table, key, value, words):
     with pytest.raises(ConfigError, match=words.replace(".", r"\.")):
         rig_from_dict({table: {key: value}})

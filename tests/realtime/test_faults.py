@@ -13,8 +13,9 @@ from coopsteer.sim.log import read_parquet
 
 def drive(tmp_path, make_trial, device, rig, duration_s=1.5, **kw):
     trial = make_trial(duration_s=duration_s)
-    return run_drive(trial, device, rig, tmp_path / "x.arrows", tmp_path / "ok.parquet",
-                     tmp_path / "fault.parquet", **kw)
+    return run_drive(
+        trial, device, rig, tmp_path / "x.arrows", tmp_path / "ok.parquet", tmp_path / "fault.parquet", **kw
+    )
 
 
 def check_stopped_with_zero_torque(result, device, kind, fault_tick):
@@ -76,8 +77,14 @@ def test_the_stop_key_and_closing_the_window(tmp_path, rig, make_trial, faulty, 
     dev = faulty(action=None)
     try:
         press = (lambda: events.key(events.sdl.SDLK_ESCAPE)) if how == "esc" else events.quit
-        result = drive(tmp_path, make_trial, dev, rig, view=view,
-                       on_start=lambda loop: threading.Timer(0.4, press).start())
+        result = drive(
+            tmp_path,
+            make_trial,
+            dev,
+            rig,
+            view=view,
+            on_start=lambda loop: threading.Timer(0.4, press).start(),
+        )
     finally:
         view.close()
     assert result.fault.kind == kind

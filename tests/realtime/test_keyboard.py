@@ -58,9 +58,15 @@ def test_holding_left_in_the_window_steers_the_simulated_wheel_left(tmp_path, ri
     view = View(ViewConfig(width=320, height=180), window=True)
     dev = KeyboardDevice(rig.keyboard, 1e-3)
     try:
-        result = run_drive(make_trial(HAND_TORQUE, duration_s=1.0, condition="none"), dev, rig,
-                           tmp_path / "s.arrows", tmp_path / "k.parquet", view=view,
-                           on_start=lambda loop: threading.Timer(0.1, events.key, (events.sdl.SDLK_LEFT,)).start())
+        result = run_drive(
+            make_trial(HAND_TORQUE, duration_s=1.0, condition="none"),
+            dev,
+            rig,
+            tmp_path / "s.arrows",
+            tmp_path / "k.parquet",
+            view=view,
+            on_start=lambda loop: threading.Timer(0.1, events.key, (events.sdl.SDLK_LEFT,)).start(),
+        )
     finally:
         view.close()
     assert result.fault is None

@@ -61,7 +61,9 @@ def test_finalize_writes_the_offline_schema_and_removes_the_stream(tmp_path):
 
 
 def test_recover_converts_streams_left_by_a_crash(tmp_path):
-    logger = StreamLogger(tmp_path / ".streams" / "A-P01-tlc.arrows", {"condition": "tlc"}, chunk_rows=5).start()
+    logger = StreamLogger(
+        tmp_path / ".streams" / "A-P01-tlc.arrows", {"condition": "tlc"}, chunk_rows=5
+    ).start()
     fill(logger, 12)
     wait_for(logger, 2)  # the process "dies" here: no close
     (tmp_path / "aborted").mkdir()

@@ -40,8 +40,9 @@ def test_a_drive_ends_when_the_scenario_is_done(tmp_path, rig, make_trial):
 def test_the_loop_computes_and_limits_the_motor_command(tmp_path, make_trial):
     from coopsteer.realtime.config import rig_from_dict
 
-    rig = rig_from_dict({"loop": {"stall_limit_ms": 250.0}, "safety": {"max_torque_nm": 0.05,
-                                                                       "max_rate_nm_per_s": 5.0}})
+    rig = rig_from_dict(
+        {"loop": {"stall_limit_ms": 250.0}, "safety": {"max_torque_nm": 0.05, "max_rate_nm_per_s": 5.0}}
+    )
     dev = VirtualDevice(keep_commands=True)
     trial = make_trial(duration_s=0.6)
     trial.state[0]["y"] = 1.0  # off the lane centre: the assist pushes

@@ -22,15 +22,18 @@ def run_observer(wheel: SimulatedWheel, observer: WheelObserver, seconds: float 
     for k in range(n):
         observer.update(u, wheel.axis_value(-1) * -1 * quantum)
         est[k], true[k] = observer.tau_c, wheel.tau_hand
-        u = 0.5 * math.sin(2 * math.pi * 2.0 * k * DT) - 0.3 * observer.theta_dot  # an assist-like motor torque
+        u = (
+            0.5 * math.sin(2 * math.pi * 2.0 * k * DT) - 0.3 * observer.theta_dot
+        )  # an assist-like motor torque
         wheel.advance(u)
     return est, true
 
 
 @pytest.mark.parametrize("delay, coulomb", [(0, 0.0), (2, 0.03)])
 def test_observer_recovers_a_known_hand_torque(delay, coulomb):
-    wheel = SimulatedWheel(0.03, 0.05, DT, coulomb=coulomb, hand=sine_hand(1.0, stiffness_nm_per_rad=2.0),
-                           delay_steps=delay)
+    wheel = SimulatedWheel(
+        0.03, 0.05, DT, coulomb=coulomb, hand=sine_hand(1.0, stiffness_nm_per_rad=2.0), delay_steps=delay
+    )
     observer = WheelObserver(0.03, 0.05, DT, wheel.range_rad / 65535.0, coulomb=coulomb, delay_steps=delay)
     est, true = run_observer(wheel, observer)
     err = est[500:] - true[500:]
@@ -72,8 +75,9 @@ def identify(inertia, damping, coulomb, delay, seconds=8.0):
     return identify_wheel(tau, theta, DT)
 
 
-@pytest.mark.parametrize("inertia, damping, coulomb, delay", [(0.03, 0.05, 0.0, 0), (0.045, 0.08, 0.03, 2),
-                                                               (0.1, 0.3, 0.05, 4)])
+@pytest.mark.parametrize(
+    "inertia, damping, coulomb, delay", [(0.03, 0.05, 0.0, 0), (0.045, 0.08, 0.03, 2), (0.1, 0.3, 0.05, 4)]
+)
 def test_identification_recovers_inertia_damping_friction_latency(inertia, damping, coulomb, delay):
     got = identify(inertia, damping, coulomb, delay)
     assert got.inertia_kgm2 == pytest.approx(inertia, rel=0.03)

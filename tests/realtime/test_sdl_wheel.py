@@ -45,14 +45,23 @@ def wheel_rig(rig):
 
     def make(unplug_at=None, hand=None):
         index, instance = attach_virtual_wheel()
-        physics = SimulatedWheel(0.03, 0.05, DT, hand=hand or sine_hand(1.0, stiffness_nm_per_rad=3.0),
-                                 range_rad=math.radians(900))
+        physics = SimulatedWheel(
+            0.03, 0.05, DT, hand=hand or sine_hand(1.0, stiffness_nm_per_rad=3.0), range_rad=math.radians(900)
+        )
         cfg = rig.sdl.model_copy(update={"index": index, "inertia_kgm2": 0.03, "damping_nms_per_rad": 0.05})
         holder = {}
 
         def factory(js, name):
-            holder["haptic"] = RecordingHaptic(physics, js, cfg.axis, cfg.full_scale_nm, cfg.ffb_sign,
-                                               cfg.axis_sign, unplug_at=unplug_at, instance=instance)
+            holder["haptic"] = RecordingHaptic(
+                physics,
+                js,
+                cfg.axis,
+                cfg.full_scale_nm,
+                cfg.ffb_sign,
+                cfg.axis_sign,
+                unplug_at=unplug_at,
+                instance=instance,
+            )
             return holder["haptic"]
 
         wheel = SdlWheel(cfg, DT, haptic_factory=factory)
@@ -113,7 +122,9 @@ def test_an_unplugged_wheel_stops_the_drive_with_zero_force(tmp_path, rig, make_
     wheel, holder, _ = wheel_rig(unplug_at=400)
     wheel.open()
     trial = make_trial(MEASURED_WHEEL, duration_s=1.5)
-    result = run_drive(trial, wheel, rig, tmp_path / "s.arrows", tmp_path / "w.parquet", tmp_path / "f.parquet")
+    result = run_drive(
+        trial, wheel, rig, tmp_path / "s.arrows", tmp_path / "w.parquet", tmp_path / "f.parquet"
+    )
     assert result.fault.kind == DEVICE_LOST and "disconnected" in result.fault.message
     assert holder["haptic"].levels[-1] == 0
     log, _ = read_parquet(result.path)

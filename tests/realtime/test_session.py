@@ -30,9 +30,12 @@ speed_kph = 50.0
 def plan(tmp_path):
     path = tmp_path / "T.toml"
     path.write_text(TINY)
-    rig = rig_from_dict({"loop": {"stall_limit_ms": 250.0},
-                         "protocol": {"familiarisation_s": 0.2, "practice_lane_changes": 10,
-                                      "max_practice_drives": 1}})
+    rig = rig_from_dict(
+        {
+            "loop": {"stall_limit_ms": 250.0},
+            "protocol": {"familiarisation_s": 0.2, "practice_lane_changes": 10, "max_practice_drives": 1},
+        }
+    )
     return SessionPlan(Settings(), rig, load_scenario(path), "virtual", participant="P02", seed=11)
 
 
@@ -63,15 +66,16 @@ def test_a_whole_session_writes_the_study_layout(tmp_path, plan):
 
 def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, faulty):
     out = tmp_path / "out"
-    plan.rig = rig_from_dict({**plan.rig.model_dump(), "protocol": {"familiarisation_s": 0.0,
-                                                                    "practice_lane_changes": 0}})
+    plan.rig = rig_from_dict(
+        {**plan.rig.model_dump(), "protocol": {"familiarisation_s": 0.0, "practice_lane_changes": 0}}
+    )
     order = condition_order("P02", "T", 11)
-    dev = faulty(at=10 ** 9)
+    dev = faulty(at=10**9)
     drives = {"n": 0}
 
     def second_drive_fails(loop):
         drives["n"] += 1
-        dev.ticks, dev.at, dev.action = 0, (150 if drives["n"] == 2 else 10 ** 9), "raise"
+        dev.ticks, dev.at, dev.action = 0, (150 if drives["n"] == 2 else 10**9), "raise"
 
     with pytest.raises(SessionStopped, match="injected"):
         Session(plan, out, dev, on_start=second_drive_fails, echo=lambda *a: None).run()
@@ -92,8 +96,9 @@ def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, fault
 
 def test_another_session_in_the_same_folder_is_refused(tmp_path, plan):
     out = tmp_path / "out"
-    plan.rig = rig_from_dict({**plan.rig.model_dump(), "protocol": {"familiarisation_s": 0.0,
-                                                                    "practice_lane_changes": 0}})
+    plan.rig = rig_from_dict(
+        {**plan.rig.model_dump(), "protocol": {"familiarisation_s": 0.0, "practice_lane_changes": 0}}
+    )
     Session(plan, out, VirtualDevice(), echo=lambda *a: None).run()
     plan.participant = "P03"
     with pytest.raises(ConfigError, match="another session"):

@@ -27,9 +27,15 @@ class CalibrationError(RuntimeError):
     """The calibration could not finish (the wheel ran to its end stop, or it was lost)."""
 
 
-def run_calibration(wheel: SdlWheel, duration_s: float = 10.0, amplitude_nm: float = 0.6,
-                    centring_nm_per_rad: float = 1.0, max_torque_nm: float = 2.0, dt: float = 1e-3,
-                    realtime: bool = True) -> tuple[WheelIdentification, dict]:
+def run_calibration(
+    wheel: SdlWheel,
+    duration_s: float = 10.0,
+    amplitude_nm: float = 0.6,
+    centring_nm_per_rad: float = 1.0,
+    max_torque_nm: float = 2.0,
+    dt: float = 1e-3,
+    realtime: bool = True,
+) -> tuple[WheelIdentification, dict]:
     """Excite ``wheel`` (opened) with the chirp, record, identify; the motor is zero afterwards."""
     n = int(round(duration_s / dt))
     t = np.arange(n) * dt
@@ -45,8 +51,10 @@ def run_calibration(wheel: SdlWheel, duration_s: float = 10.0, amplitude_nm: flo
                 clock.wait()
             theta[k] = wheel.read_angle()
             if abs(theta[k]) > limit:
-                raise CalibrationError(f"the wheel turned to {math.degrees(theta[k]):.0f} deg, near its end stop; "
-                                       "lower --amplitude, and keep the hands off the wheel")
+                raise CalibrationError(
+                    f"the wheel turned to {math.degrees(theta[k]):.0f} deg, near its end stop; "
+                    "lower --amplitude, and keep the hands off the wheel"
+                )
             tau[k] = min(max(chirp[k] - centring_nm_per_rad * theta[k], -max_torque_nm), max_torque_nm)
             wheel.play_raw(tau[k])
     finally:
@@ -59,9 +67,14 @@ def calibrated_rig(base: RigConfig, ident: WheelIdentification, dt: float) -> Ri
     """``base`` with its ``[sdl]`` table set from the identification."""
     data = base.model_dump()
     sdl = data["sdl"]
-    sdl.update(inertia_kgm2=round(ident.inertia_kgm2, 6), damping_nms_per_rad=round(ident.damping_nms_per_rad, 6),
-               coulomb_nm=round(ident.coulomb_nm, 6), command_delay_ms=round(ident.delay_steps * dt * 1e3, 3),
-               ffb_sign=int(sdl["ffb_sign"] * ident.motor_sign), calibrated=True)
+    sdl.update(
+        inertia_kgm2=round(ident.inertia_kgm2, 6),
+        damping_nms_per_rad=round(ident.damping_nms_per_rad, 6),
+        coulomb_nm=round(ident.coulomb_nm, 6),
+        command_delay_ms=round(ident.delay_steps * dt * 1e3, 3),
+        ffb_sign=int(sdl["ffb_sign"] * ident.motor_sign),
+        calibrated=True,
+    )
     return rig_from_dict(data)
 
 
@@ -97,17 +110,31 @@ def write_rig(path: Path, rig: RigConfig, comments: list[str] = ()) -> Path:
     return path
 
 
-def simulated_wheel(rig: RigConfig, dt: float = 1e-3, inertia: float = 0.045, damping: float = 0.08,
-                    coulomb: float = 0.03, delay_steps: int = 2):
+def simulated_wheel(
+    rig: RigConfig,
+    dt: float = 1e-3,
+    inertia: float = 0.045,
+    damping: float = 0.08,
+    coulomb: float = 0.03,
+    delay_steps: int = 2,
+):
     """An :class:`SdlWheel` over a virtual SDL joystick moved by a simulated wheel (no hardware)."""
     from coopsteer.realtime.devices.simulated import SimulatedHaptic, SimulatedWheel, attach_virtual_wheel
 
     index, instance = attach_virtual_wheel()
-    physics = SimulatedWheel(inertia, damping, dt, coulomb=coulomb, delay_steps=delay_steps,
-                             range_rad=math.radians(rig.sdl.range_deg))
+    physics = SimulatedWheel(
+        inertia,
+        damping,
+        dt,
+        coulomb=coulomb,
+        delay_steps=delay_steps,
+        range_rad=math.radians(rig.sdl.range_deg),
+    )
     cfg = rig.sdl.model_copy(update={"index": index, "name": ""})
-    factory = lambda js, name: SimulatedHaptic(physics, js, cfg.axis, cfg.full_scale_nm,  # noqa: E731
-                                               cfg.ffb_sign, cfg.axis_sign)
+
+    def factory(js, name):
+        return SimulatedHaptic(physics, js, cfg.axis, cfg.full_scale_nm, cfg.ffb_sign, cfg.axis_sign)
+
     return _VirtualSdlWheel(cfg, dt, factory, instance, physics)
 
 
@@ -128,6 +155,9 @@ class _VirtualSdlWheel(SdlWheel):
 
 def describe(ident: WheelIdentification, dt: float = 1e-3) -> list[str]:
     """The identification as comment lines for the rig file."""
-    return [f"calibrated {time.strftime('%Y-%m-%d %H:%M')} by `coopsteer wheel calibrate`",
-            f"I = {ident.inertia_kgm2:.5f} kg*m^2, b = {ident.damping_nms_per_rad:.5f} N*m*s/rad, "
-            f"f_c = {ident.coulomb_nm:.4f} N*m, latency {ident.delay_steps * dt * 1e3:g} ms, R^2 = {ident.r_squared:.4f}"]
+    return [
+        f"calibrated {time.strftime('%Y-%m-%d %H:%M')} by `coopsteer wheel calibrate`",
+        f"I = {ident.inertia_kgm2:.5f} kg*m^2, b = {ident.damping_nms_per_rad:.5f} N*m*s/rad, "
+        f"f_c = {ident.coulomb_nm:.4f} N*m, latency {ident.delay_steps * dt * 1e3:g} ms, "
+        f"R^2 = {ident.r_squared:.4f}",
+    ]

@@ -24,8 +24,9 @@ from coopsteer.realtime.devices.base import DeviceError
 from coopsteer.realtime.safety import INTERRUPTED
 from coopsteer.scenario.traffic import load_scenario
 
-wheel_app = typer.Typer(help="Force-feedback wheels: identify their dynamics for the hand-torque observer.",
-                        no_args_is_help=True)
+wheel_app = typer.Typer(
+    help="Force-feedback wheels: identify their dynamics for the hand-torque observer.", no_args_is_help=True
+)
 
 
 def _fail(message: str, code: int = 2):
@@ -54,27 +55,51 @@ def _wheel_fields(wheel: str | None) -> dict:
 
 @_bad_input_exits_2
 def drive(
-    participant: Annotated[str | None, typer.Option(
-        help="participant id (P01, P02, ...): runs the paper's session (practice, then one measured drive "
-             "per condition in the participant's order). Without it: one free drive of --condition.")] = None,
+    participant: Annotated[
+        str | None,
+        typer.Option(
+            help="participant id (P01, P02, ...): runs the paper's session (practice, then one measured "
+            "drive per condition in the participant's order). Without it: one free drive of --condition."
+        ),
+    ] = None,
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
     device: Annotated[str, typer.Option(help=f"input device: {', '.join(DEVICES)}")] = "keyboard",
-    out: Annotated[Path, typer.Option(help="result folder (the layout of `coopsteer study`)")] = Path("results/drive"),
-    config: Annotated[Path | None, typer.Option(help="model settings TOML (as for `coopsteer study`)")] = None,
-    rig: Annotated[Path | None, typer.Option(
-        help="rig settings TOML: [loop], [safety], [sdl], [can], [keyboard], [view], [protocol]")] = None,
+    out: Annotated[Path, typer.Option(help="result folder (the layout of `coopsteer study`)")] = Path(
+        "results/drive"
+    ),
+    config: Annotated[
+        Path | None, typer.Option(help="model settings TOML (as for `coopsteer study`)")
+    ] = None,
+    rig: Annotated[
+        Path | None,
+        typer.Option(
+            help="rig settings TOML: [loop], [safety], [sdl], [can], [keyboard], [view], [protocol]"
+        ),
+    ] = None,
     seed: Annotated[int, typer.Option(help="study seed (condition order, virtual participant)")] = 2015,
     condition: Annotated[str, typer.Option(help=f"free drive only: {', '.join(CONDITIONS)}")] = "gain_tuned",
     duration: Annotated[float | None, typer.Option(help="end every drive after this many seconds")] = None,
-    headless: Annotated[bool, typer.Option(help="no window (virtual or CAN device): the loop at real pace")] = False,
-    overlay: Annotated[bool | None, typer.Option(help="show the experimenter overlay at the start (H toggles)")] = None,
+    headless: Annotated[
+        bool, typer.Option(help="no window (virtual or CAN device): the loop at real pace")
+    ] = False,
+    overlay: Annotated[
+        bool | None, typer.Option(help="show the experimenter overlay at the start (H toggles)")
+    ] = None,
     fullscreen: Annotated[bool, typer.Option(help="full-screen window")] = False,
     resume: Annotated[bool, typer.Option(help="continue a session in --out that stopped early")] = False,
-    max_torque: Annotated[float | None, typer.Option(help="motor torque limit [N*m] (default per device)")] = None,
-    max_rate: Annotated[float | None, typer.Option(help="motor torque rate limit [N*m/s] (default per device)")] = None,
+    max_torque: Annotated[
+        float | None, typer.Option(help="motor torque limit [N*m] (default per device)")
+    ] = None,
+    max_rate: Annotated[
+        float | None, typer.Option(help="motor torque rate limit [N*m/s] (default per device)")
+    ] = None,
     wheel: Annotated[str | None, typer.Option(help="SDL wheel: joystick index or part of its name")] = None,
-    can_interface: Annotated[str | None, typer.Option(help="python-can interface (socketcan, pcan, virtual...)")] = None,
-    can_channel: Annotated[str | None, typer.Option(help="python-can channel (can0, PCAN_USBBUS1...)")] = None,
+    can_interface: Annotated[
+        str | None, typer.Option(help="python-can interface (socketcan, pcan, virtual...)")
+    ] = None,
+    can_channel: Annotated[
+        str | None, typer.Option(help="python-can channel (can0, PCAN_USBBUS1...)")
+    ] = None,
 ) -> None:
     """Drive in real time: a person (or the virtual driver) at the wheel, the assist at 1 kHz."""
     from coopsteer.realtime.session import Session, SessionPlan, SessionStopped, build_outputs_if_available
@@ -82,22 +107,32 @@ def drive(
     if device not in DEVICES:
         raise DeviceError(f"unknown device '{device}'; use --device with one of {', '.join(DEVICES)}")
     if condition not in CONDITIONS:
-        raise ConfigError(f"unknown condition '{condition}'; use --condition with one of {', '.join(CONDITIONS)}")
+        raise ConfigError(
+            f"unknown condition '{condition}'; use --condition with one of {', '.join(CONDITIONS)}"
+        )
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise ConfigError(f"--duration {duration} is not a positive number of seconds")
     settings = load_config(config) if config else Settings()
     dt = settings.sim.dt_s
     if not 0.0005 <= dt <= 0.005:
-        raise ConfigError(f"sim.dt_s = {dt} cannot be the haptic period; use 0.0005 to 0.005 s (1 kHz: 0.001)")
+        raise ConfigError(
+            f"sim.dt_s = {dt} cannot be the haptic period; use 0.0005 to 0.005 s (1 kHz: 0.001)"
+        )
     scen = load_scenario(scenario)
     scen.check_against(settings.road.n_lanes)
-    rig_cfg = with_updates(load_rig(rig), safety={"max_torque_nm": max_torque, "max_rate_nm_per_s": max_rate},
-                           sdl=_wheel_fields(wheel), can={"interface": can_interface, "channel": can_channel},
-                           view={"overlay": overlay, "fullscreen": fullscreen or None})
+    rig_cfg = with_updates(
+        load_rig(rig),
+        safety={"max_torque_nm": max_torque, "max_rate_nm_per_s": max_rate},
+        sdl=_wheel_fields(wheel),
+        can={"interface": can_interface, "channel": can_channel},
+        view={"overlay": overlay, "fullscreen": fullscreen or None},
+    )
     dev = make_device(device, rig_cfg, dt)
     if headless and dev.needs_window:
-        raise DeviceError(f"device '{device}' reads the window's keys or pointer; drop --headless or use "
-                          "--device virtual, sdl or can")
+        raise DeviceError(
+            f"device '{device}' reads the window's keys or pointer; drop --headless or use "
+            "--device virtual, sdl or can"
+        )
     plan = SessionPlan(settings, rig_cfg, scen, device, participant, seed, condition, duration, headless)
     if participant is not None:
         plan.participant_params()  # checks the id
@@ -114,18 +149,25 @@ def drive(
             session.run()
         except SessionStopped as stop:
             code = 130 if stop.fault.kind == INTERRUPTED else 1
-            typer.echo(f"stopped: {stop.fault.message}; zero torque commanded, the logs so far are in {out} "
-                       f"(continue with --resume)", err=True)
+            typer.echo(
+                f"stopped: {stop.fault.message}; zero torque commanded, the logs so far are in {out} "
+                f"(continue with --resume)",
+                err=True,
+            )
             raise typer.Exit(code) from None
     finally:
         dev.close()
         if view is not None:
             view.close()
-    timing = json.loads((Path(out) / "timing.json").read_text()) if (Path(out) / "timing.json").exists() else {}
+    timing = (
+        json.loads((Path(out) / "timing.json").read_text()) if (Path(out) / "timing.json").exists() else {}
+    )
     if timing.get("count"):
-        typer.echo(f"loop: {timing['count']} periods, mean {timing['period_mean_ms']:.4f} ms, p99 "
-                   f"{timing['period_p99_ms']:.4f} ms, max {timing['period_max_ms']:.3f} ms, "
-                   f"{timing['overruns']} over {timing['overrun_threshold_ms']:g} ms -> {Path(out) / 'timing.json'}")
+        typer.echo(
+            f"loop: {timing['count']} periods, mean {timing['period_mean_ms']:.4f} ms, p99 "
+            f"{timing['period_p99_ms']:.4f} ms, max {timing['period_max_ms']:.3f} ms, "
+            f"{timing['overruns']} over {timing['overrun_threshold_ms']:g} ms -> {Path(out) / 'timing.json'}"
+        )
     if participant is not None:
         try:
             build_outputs_if_available(Path(out), typer.echo)
@@ -136,13 +178,21 @@ def drive(
 @wheel_app.command("calibrate")
 @_bad_input_exits_2
 def calibrate(
-    device: Annotated[str, typer.Option(help="sdl (a real wheel) or simulated (a virtual SDL wheel, no hardware)")] = "sdl",
+    device: Annotated[
+        str, typer.Option(help="sdl (a real wheel) or simulated (a virtual SDL wheel, no hardware)")
+    ] = "sdl",
     wheel: Annotated[str | None, typer.Option(help="joystick index or part of its name")] = None,
-    rig: Annotated[Path | None, typer.Option(help="rig file to start from (default: --out if it exists)")] = None,
-    out: Annotated[Path, typer.Option(help="rig file to write, with the [sdl] table calibrated")] = Path("rig.toml"),
+    rig: Annotated[
+        Path | None, typer.Option(help="rig file to start from (default: --out if it exists)")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="rig file to write, with the [sdl] table calibrated")] = Path(
+        "rig.toml"
+    ),
     duration: Annotated[float, typer.Option(help="length of the torque chirp [s]")] = 10.0,
     amplitude: Annotated[float, typer.Option(help="chirp amplitude [N*m]")] = 0.6,
-    yes: Annotated[bool, typer.Option("--yes", help="do not wait for Enter (hands must be off the wheel)")] = False,
+    yes: Annotated[
+        bool, typer.Option("--yes", help="do not wait for Enter (hands must be off the wheel)")
+    ] = False,
 ) -> None:
     """Identify the wheel's inertia, damping, friction and latency (hands off) for the tau_c observer."""
     from coopsteer.realtime.calibrate import (
@@ -156,15 +206,19 @@ def calibrate(
     from coopsteer.realtime.devices.base import DeviceLost
 
     if device not in ("sdl", "simulated"):
-        raise DeviceError(f"cannot calibrate device '{device}'; use --device sdl (or simulated to try it out)")
+        raise DeviceError(
+            f"cannot calibrate device '{device}'; use --device sdl (or simulated to try it out)"
+        )
     if not (0.5 <= duration <= 120):
         raise ConfigError(f"--duration {duration} is out of range; use 0.5 to 120 s")
     base_path = rig if rig is not None else (out if out.exists() else None)
     base = with_updates(load_rig(base_path), sdl=_wheel_fields(wheel))
     max_torque = base.safety.resolved("sdl")[0]
     if not (0 < amplitude <= max_torque):
-        raise ConfigError(f"--amplitude {amplitude} is out of range; use a value above 0 and at most the sdl "
-                          f"torque limit {max_torque} N*m")
+        raise ConfigError(
+            f"--amplitude {amplitude} is out of range; use a value above 0 and at most the sdl "
+            f"torque limit {max_torque} N*m"
+        )
     dt = 1e-3
     if device == "simulated":
         w = simulated_wheel(base, dt)
@@ -173,12 +227,15 @@ def calibrate(
     w.open()
     try:
         if device == "sdl" and not yes:
-            typer.echo(f"Calibrating '{w.joystick_name}': take your hands off the wheel; it will turn by itself "
-                       f"for {duration:g} s.")
+            typer.echo(
+                f"Calibrating '{w.joystick_name}': take your hands off the wheel; it will turn by itself "
+                f"for {duration:g} s."
+            )
             typer.prompt("Press Enter to start (Ctrl-C cancels)", default="", show_default=False)
         try:
-            ident, _ = run_calibration(w, duration, amplitude, max_torque_nm=max_torque, dt=dt,
-                                       realtime=device == "sdl")
+            ident, _ = run_calibration(
+                w, duration, amplitude, max_torque_nm=max_torque, dt=dt, realtime=device == "sdl"
+            )
         except (CalibrationError, DeviceLost) as exc:
             _fail(f"calibration stopped, zero torque commanded: {exc}", 1)
     finally:
@@ -187,5 +244,8 @@ def calibrate(
     write_rig(out, result, describe(ident, dt))
     typer.echo("; ".join(describe(ident, dt)[1:]) + f" -> {out}")
     if ident.r_squared < 0.9:
-        typer.echo(f"warning: the fit is poor (R^2 = {ident.r_squared:.2f}); check that the hands were off and "
-                   "the wheel did not reach its end stops, then run it again", err=True)
+        typer.echo(
+            f"warning: the fit is poor (R^2 = {ident.r_squared:.2f}); check that the hands were off and "
+            "the wheel did not reach its end stops, then run it again",
+            err=True,
+        )

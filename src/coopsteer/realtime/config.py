@@ -34,29 +34,34 @@ class LoopConfig(_Frozen):
 
     frame_rate_hz: float = Field(60.0, ge=10, le=240, description="picture rate")
     spin_us: float = Field(250.0, ge=0, le=2000, description="sleep until deadline - spin_us, then spin")
-    stall_limit_ms: float = Field(20.0, ge=2, le=1000,
-                                  description="a tick this late, or no tick for this long, is a fault")
+    stall_limit_ms: float = Field(
+        20.0, ge=2, le=1000, description="a tick this late, or no tick for this long, is a fault"
+    )
     overrun_ms: float = Field(2.0, gt=0, le=100, description="a period longer than this counts as an overrun")
     realtime_priority: bool = Field(True, description="try SCHED_FIFO for the haptic thread (needs rights)")
     priority: int = Field(50, ge=1, le=99, description="SCHED_FIFO priority")
     pin_cpu: bool = Field(True, description="pin the haptic thread to one CPU")
     cpu: int = Field(-1, ge=-1, le=1023, description="that CPU; -1 = the last one (with two or more)")
-    switch_interval_us: float = Field(100.0, ge=10, le=5000,
-                                      description="Python thread switch interval while driving")
+    switch_interval_us: float = Field(
+        100.0, ge=10, le=5000, description="Python thread switch interval while driving"
+    )
 
 
 class SafetyConfig(_Frozen):
     """Limits on the commanded motor torque; unset fields take the device's safe default."""
 
     max_torque_nm: float | None = Field(None, gt=0, le=TORQUE_CEILING_NM, description="|tau_motor| limit")
-    max_rate_nm_per_s: float | None = Field(None, gt=0, le=RATE_CEILING_NM_PER_S,
-                                            description="|d tau_motor / dt| limit")
+    max_rate_nm_per_s: float | None = Field(
+        None, gt=0, le=RATE_CEILING_NM_PER_S, description="|d tau_motor / dt| limit"
+    )
 
     def resolved(self, device: str) -> tuple[float, float]:
         """(max torque, max rate) for ``device``: the setting where given, else the safe default."""
         torque, rate = SAFETY_DEFAULTS[device]
-        return (self.max_torque_nm if self.max_torque_nm is not None else torque,
-                self.max_rate_nm_per_s if self.max_rate_nm_per_s is not None else rate)
+        return (
+            self.max_torque_nm if self.max_torque_nm is not None else torque,
+            self.max_rate_nm_per_s if self.max_rate_nm_per_s is not None else rate,
+        )
 
 
 class SdlWheelConfig(_Frozen):
@@ -73,8 +78,9 @@ class SdlWheelConfig(_Frozen):
     damping_nms_per_rad: float = Field(0.05, ge=0, le=20, description="b of the wheel")
     coulomb_nm: float = Field(0.0, ge=0, le=5, description="dry friction of the wheel's drive")
     command_delay_ms: float = Field(0.0, ge=0, le=20, description="latency from command to torque")
-    hand_torque_noise: float = Field(1.0, gt=0, le=1e4,
-                                     description="observer: random-walk intensity of tau_c [N*m/sqrt(s)]")
+    hand_torque_noise: float = Field(
+        1.0, gt=0, le=1e4, description="observer: random-walk intensity of tau_c [N*m/sqrt(s)]"
+    )
     angle_noise_rad: float = Field(0.0, ge=0, le=0.1, description="observer: angle noise beyond quantisation")
     calibrated: bool = Field(False, description="set by `coopsteer wheel calibrate`")
 
@@ -82,7 +88,9 @@ class SdlWheelConfig(_Frozen):
 class CanRigConfig(_Frozen):
     """A rig with an angle encoder, a torque sensor and a servo on CAN (layout in docs/realtime.md)."""
 
-    interface: str = Field("socketcan", description="python-can interface: socketcan, pcan, kvaser, virtual...")
+    interface: str = Field(
+        "socketcan", description="python-can interface: socketcan, pcan, kvaser, virtual..."
+    )
     channel: str = Field("can0", description="python-can channel")
     bitrate: int = Field(1_000_000, ge=10_000, le=8_000_000)
     angle_id: int = Field(0x101, ge=0, le=0x7FF, description="rig -> PC: angle, rate, counter, status")
@@ -108,11 +116,16 @@ class ViewConfig(_Frozen):
 
     width: int = Field(1280, ge=160, le=7680)
     height: int = Field(720, ge=120, le=4320)
-    hfov_deg: float = Field(32.0, ge=10, le=150,
-                            description="horizontal field of view (paper: 23.6-inch LCD at 0.9 m is about 32)")
+    hfov_deg: float = Field(
+        32.0,
+        ge=10,
+        le=150,
+        description="horizontal field of view (paper: 23.6-inch LCD at 0.9 m is about 32)",
+    )
     eye_height_m: float = Field(1.2, gt=0, le=5)
-    eye_lateral_m: float = Field(-0.35, ge=-1.5, le=1.5,
-                                 description="driver's eye beside the CG (right-hand drive: negative)")
+    eye_lateral_m: float = Field(
+        -0.35, ge=-1.5, le=1.5, description="driver's eye beside the CG (right-hand drive: negative)"
+    )
     draw_distance_m: float = Field(400.0, ge=50, le=5000)
     fullscreen: bool = False
     overlay: bool = Field(True, description="experimenter overlay shown at start (H toggles it)")
@@ -121,10 +134,12 @@ class ViewConfig(_Frozen):
 class ProtocolConfig(_Frozen):
     """The session (Section 5.2, Experimental procedure)."""
 
-    familiarisation_s: float = Field(120.0, ge=0, le=3600,
-                                     description="drive on the empty road first; 0 skips it")
-    practice_lane_changes: int = Field(10, ge=0, le=200,
-                                       description="practice each condition until this many lane changes")
+    familiarisation_s: float = Field(
+        120.0, ge=0, le=3600, description="drive on the empty road first; 0 skips it"
+    )
+    practice_lane_changes: int = Field(
+        10, ge=0, le=200, description="practice each condition until this many lane changes"
+    )
     max_practice_drives: int = Field(3, ge=0, le=50, description="at most this many practice drives")
 
 
@@ -151,7 +166,9 @@ def load_rig(path: str | Path | None) -> RigConfig:
         return RigConfig()
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"rig file {path} does not exist; pass the path to a rig .toml file (see docs/realtime.md)")
+        raise ConfigError(
+            f"rig file {path} does not exist; pass the path to a rig .toml file (see docs/realtime.md)"
+        )
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:

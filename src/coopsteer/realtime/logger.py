@@ -45,8 +45,14 @@ class StreamLogger:
     raised by the next :meth:`row`.
     """
 
-    def __init__(self, path: str | os.PathLike, meta: dict, chunk_rows: int = 50, pool: int = 8,
-                 priority: int | None = None):
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        meta: dict,
+        chunk_rows: int = 50,
+        pool: int = 8,
+        priority: int | None = None,
+    ):
         self.path = Path(path)
         self.priority = priority
         self.meta = meta
@@ -186,6 +192,15 @@ def recover(folder: str | os.PathLike, streams: str = ".streams", into: str = "a
         target = folder / into / (stream.name.removesuffix(STREAM_SUFFIX) + ".parquet")
         if target.exists():
             target = target.with_name(f"{target.stem}-{int(stream.stat().st_mtime)}.parquet")
-        out.append(finalize(stream, target, {"recovered": True, "completed": False,
-                                             "fault": {"kind": "crash", "message": "recovered after a crash"}}))
+        out.append(
+            finalize(
+                stream,
+                target,
+                {
+                    "recovered": True,
+                    "completed": False,
+                    "fault": {"kind": "crash", "message": "recovered after a crash"},
+                },
+            )
+        )
     return out

@@ -67,8 +67,15 @@ class HapticLoop:
     after ``params.max_steps`` steps. ``on_fault`` is called once with the first fault.
     """
 
-    def __init__(self, trial: Trial, device: Device, limiter: TorqueLimiter, logger: StreamLogger,
-                 rig: RigConfig, stop_on_done: bool = True):
+    def __init__(
+        self,
+        trial: Trial,
+        device: Device,
+        limiter: TorqueLimiter,
+        logger: StreamLogger,
+        rig: RigConfig,
+        stop_on_done: bool = True,
+    ):
         p = trial.params[0]
         self.trial = trial
         self.device = device
@@ -120,16 +127,35 @@ class HapticLoop:
     # -- the haptic thread --------------------------------------------------------------
     def run(self) -> None:
         t = self.trial
-        state, params, traffic, rings, delay, noise, sensor = (t.state, t.params, t.traffic, t.rings, t.delay,
-                                                                t.noise, t.sensor)
+        state, params, traffic, rings, delay, noise, sensor = (
+            t.state,
+            t.params,
+            t.traffic,
+            t.rings,
+            t.delay,
+            t.noise,
+            t.sensor,
+        )
         s = state[0]
-        device, limiter, logger, stats, stop = self.device, self.limiter, self.logger, self.stats, self.stop_event
-        log_every, max_steps, stall, stop_on_done = self.log_every, self.max_steps, self.stall_s, self.stop_on_done
+        device, limiter, logger, stats, stop = (
+            self.device,
+            self.limiter,
+            self.logger,
+            self.stats,
+            self.stop_event,
+        )
+        log_every, max_steps, stall, stop_on_done = (
+            self.log_every,
+            self.max_steps,
+            self.stall_s,
+            self.stop_on_done,
+        )
         width, side, n_lanes = self.lane_width, self.side, self.n_lanes
         lane = lane_of(float(s["y"]), width, side, n_lanes)
         allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-        self.granted = tune_thread(self.cfg.realtime_priority, self.cfg.priority,
-                                   self.cfg.cpu if self.cfg.pin_cpu else None)
+        self.granted = tune_thread(
+            self.cfg.realtime_priority, self.cfg.priority, self.cfg.cpu if self.cfg.pin_cpu else None
+        )
         clock = PeriodicClock(self.dt, self.cfg.spin_us * 1e-6)
         k = 0
         cpu0 = time.thread_time()
@@ -140,8 +166,10 @@ class HapticLoop:
                 deadline, now = clock.wait()
                 stats.record(deadline, now)
                 if now - deadline > stall:
-                    raise Stalled(f"the haptic loop started a tick {(now - deadline) * 1e3:.1f} ms late "
-                                  f"(limit {stall * 1e3:g} ms)")
+                    raise Stalled(
+                        f"the haptic loop started a tick {(now - deadline) * 1e3:.1f} ms late "
+                        f"(limit {stall * 1e3:g} ms)"
+                    )
                 device.sense(s)
                 if stop.is_set():
                     break
@@ -186,8 +214,14 @@ class HapticLoop:
         while not self.finished.wait(poll):
             age = time.perf_counter() - self.heartbeat
             if age > self.stall_s + self.dt:
-                self.set_fault(Fault(STALL, f"the haptic loop made no step for {age * 1e3:.0f} ms "
-                                            f"(limit {self.stall_s * 1e3:g} ms)", self.sim_time()))
+                self.set_fault(
+                    Fault(
+                        STALL,
+                        f"the haptic loop made no step for {age * 1e3:.0f} ms "
+                        f"(limit {self.stall_s * 1e3:g} ms)",
+                        self.sim_time(),
+                    )
+                )
                 return
 
     def start(self) -> None:
@@ -219,8 +253,16 @@ class DriveResult:
 def warm_up(trial: Trial) -> None:
     """Run the compiled functions once on copies, so no compilation happens on the haptic thread."""
     state = trial.state.copy()
-    advance(state, trial.params, trial.traffic.copy(), trial.rings.copy(), trial.delay.copy(), trial.noise,
-            trial.sensor, 1)
+    advance(
+        state,
+        trial.params,
+        trial.traffic.copy(),
+        trial.rings.copy(),
+        trial.delay.copy(),
+        trial.noise,
+        trial.sensor,
+        1,
+    )
     write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0])
     lane_of(0.0, 3.0, -1.0, 2)
 
@@ -229,10 +271,21 @@ def overlay_info(loop: HapticLoop, kind: str, condition: str, recent: dict) -> d
     """The numbers the experimenter overlay shows, from the live state."""
     s = loop.trial.state[0]
     return {
-        "state": int(s["status"]), "K": float(s["K"]), "tau_c": float(s["tau_c"]), "tau_das": float(s["tau_das"]),
-        "w_c": float(s["w_c"]), "w_das": float(s["w_das"]), "target_lane": int(s["target_lane"]),
-        "y": float(s["y"]), "t": float(s["t"]), "kind": kind, "condition": condition, "motor": loop.motor,
-        "limited": loop.limiter.limited, "device": loop.device.name, **recent,
+        "state": int(s["status"]),
+        "K": float(s["K"]),
+        "tau_c": float(s["tau_c"]),
+        "tau_das": float(s["tau_das"]),
+        "w_c": float(s["w_c"]),
+        "w_das": float(s["w_das"]),
+        "target_lane": int(s["target_lane"]),
+        "y": float(s["y"]),
+        "t": float(s["t"]),
+        "kind": kind,
+        "condition": condition,
+        "motor": loop.motor,
+        "limited": loop.limiter.limited,
+        "device": loop.device.name,
+        **recent,
     }
 
 
@@ -240,13 +293,27 @@ def _recent_timing(loop: HapticLoop) -> dict:
     per = loop.stats.recent(1000)
     if per.size == 0:
         return {"p99_ms": 0.0, "max_ms": 0.0, "overruns": 0}
-    return {"p99_ms": float(np.percentile(per, 99) * 1e3), "max_ms": float(per.max() * 1e3),
-            "overruns": int(np.count_nonzero(loop.stats.periods() > loop.stats.overrun_s))}
+    return {
+        "p99_ms": float(np.percentile(per, 99) * 1e3),
+        "max_ms": float(per.max() * 1e3),
+        "overruns": int(np.count_nonzero(loop.stats.periods() > loop.stats.overrun_s)),
+    }
 
 
-def run_drive(trial: Trial, device: Device, rig: RigConfig, stream: Path, out: Path, fault_out: Path | None = None,
-              meta: dict | None = None, view=None, kind: str = "measured", stop_on_done: bool = True,
-              allow_next: bool = False, on_start=None) -> DriveResult:
+def run_drive(
+    trial: Trial,
+    device: Device,
+    rig: RigConfig,
+    stream: Path,
+    out: Path,
+    fault_out: Path | None = None,
+    meta: dict | None = None,
+    view=None,
+    kind: str = "measured",
+    stop_on_done: bool = True,
+    allow_next: bool = False,
+    on_start=None,
+) -> DriveResult:
     """Drive ``trial`` in real time with ``device``; write its log; return what happened.
 
     The log is streamed to ``stream`` while driving and becomes ``out`` (or ``fault_out`` after
@@ -269,9 +336,14 @@ def run_drive(trial: Trial, device: Device, rig: RigConfig, stream: Path, out: P
     warm_up(trial)
     chunk_rows = max(1, int(0.5 / (dt * int(p["log_every"]))))
     base = dict(meta if meta is not None else trial.metadata())
-    base.update(kind=kind, realtime=True, device=device.describe(), hand_source=HAND_SOURCES[device.hand_source],
-                safety={"max_torque_nm": torque, "max_rate_nm_per_s": rate},
-                started_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+    base.update(
+        kind=kind,
+        realtime=True,
+        device=device.describe(),
+        hand_source=HAND_SOURCES[device.hand_source],
+        safety={"max_torque_nm": torque, "max_rate_nm_per_s": rate},
+        started_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    )
     helper_priority = max(1, rig.loop.priority - 2) if rig.loop.realtime_priority else None
     logger = StreamLogger(stream, base, chunk_rows, priority=helper_priority).start()
     logger.row(s)  # row 0 is t = 0, as offline
@@ -311,15 +383,24 @@ def run_drive(trial: Trial, device: Device, rig: RigConfig, stream: Path, out: P
     if logger.error is not None and loop.fault is None:
         loop.fault = Fault(WRITER, f"the log writer failed: {logger.error}", loop.sim_time())
     timing = loop.stats.summary()
-    timing.update(cpu_share_loop=loop.cpu_s / loop.wall_s if loop.wall_s > 0 else 0.0,
-                  wall_s=loop.wall_s, steps=loop.steps, **{f"granted_{k}": v for k, v in loop.granted.items()})
+    timing.update(
+        cpu_share_loop=loop.cpu_s / loop.wall_s if loop.wall_s > 0 else 0.0,
+        wall_s=loop.wall_s,
+        steps=loop.steps,
+        **{f"granted_{k}": v for k, v in loop.granted.items()},
+    )
     fault = loop.fault
     end_reason = fault.kind if fault is not None else (loop.end_reason or DURATION)
     update = {
-        "completed": bool(s["done"]), "duration_s": float(s["t"]), "steps": int(s["k"]),
-        "collisions": int(s["n_collisions"]), "lane_changes": loop.lane_changes,
-        "end_reason": end_reason, "fault": fault.as_dict() if fault else None,
-        "timing": timing, "safety": limiter.as_dict(),
+        "completed": bool(s["done"]),
+        "duration_s": float(s["t"]),
+        "steps": int(s["k"]),
+        "collisions": int(s["n_collisions"]),
+        "lane_changes": loop.lane_changes,
+        "end_reason": end_reason,
+        "fault": fault.as_dict() if fault else None,
+        "timing": timing,
+        "safety": limiter.as_dict(),
     }
     if device.hand_source == VIRTUAL:
         update["driver_lane_changes"] = int(s["lane_changes"])
@@ -353,8 +434,11 @@ def _frames(loop: HapticLoop, view, rig: RigConfig, kind: str, condition: str, a
         snap[:] = trial.state
         s = snap[0]
         view.draw_scene(s, p, trial.traffic)
-        view.draw_hud(speed_kph, float(s["theta"]) if simulated_wheel else None,
-                      float(s["hand_tau"]) if device.hand_source == HAND_TORQUE else None)
+        view.draw_hud(
+            speed_kph,
+            float(s["theta"]) if simulated_wheel else None,
+            float(s["hand_tau"]) if device.hand_source == HAND_TORQUE else None,
+        )
         now = time.perf_counter()
         if now - last_timing > 0.5:
             recent, last_timing = _recent_timing(loop), now

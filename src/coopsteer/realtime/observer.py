@@ -78,9 +78,17 @@ class WheelObserver:
         Latency from a torque command to the torque acting, in periods.
     """
 
-    def __init__(self, inertia: float, damping: float, dt: float, angle_quantum: float,
-                 hand_torque_noise: float = 1.0, angle_noise: float = 0.0, coulomb: float = 0.0,
-                 delay_steps: int = 0):
+    def __init__(
+        self,
+        inertia: float,
+        damping: float,
+        dt: float,
+        angle_quantum: float,
+        hand_torque_noise: float = 1.0,
+        angle_noise: float = 0.0,
+        coulomb: float = 0.0,
+        delay_steps: int = 0,
+    ):
         if inertia <= 0 or damping < 0 or dt <= 0:
             raise ValueError(f"needs inertia > 0, damping >= 0, dt > 0; got {inertia}, {damping}, {dt}")
         self.inertia, self.damping, self.coulomb, self.dt = inertia, damping, coulomb, dt
@@ -144,8 +152,14 @@ def _derivatives(theta: np.ndarray, dt: float, window: int) -> tuple[np.ndarray,
     return d1, d2
 
 
-def identify_wheel(tau_motor: np.ndarray, theta: np.ndarray, dt: float, max_delay_steps: int = 10,
-                   window_s: float = 0.04, friction: bool = True) -> WheelIdentification:
+def identify_wheel(
+    tau_motor: np.ndarray,
+    theta: np.ndarray,
+    dt: float,
+    max_delay_steps: int = 10,
+    window_s: float = 0.04,
+    friction: bool = True,
+) -> WheelIdentification:
     """Least-squares I, b, f_c of ``I theta_dd + b theta_d + f_c tanh(theta_d / w) = tau_motor``.
 
     ``tau_motor[k]`` is the command sent at step k and ``theta[k]`` the angle read at step k
@@ -161,7 +175,9 @@ def identify_wheel(tau_motor: np.ndarray, theta: np.ndarray, dt: float, max_dela
         raise ValueError("tau_motor and theta must be 1-D arrays of the same length")
     window = max(5, int(round(window_s / dt)) | 1)
     if theta.size < 4 * window + max_delay_steps:
-        raise ValueError(f"recording too short: {theta.size} samples, needs at least {4 * window + max_delay_steps}")
+        raise ValueError(
+            f"recording too short: {theta.size} samples, needs at least {4 * window + max_delay_steps}"
+        )
     w, acc = _derivatives(theta, dt, window)
     u_all = savgol_filter(tau_motor, window, 3)
     edge = window + max_delay_steps
@@ -185,12 +201,18 @@ def identify_wheel(tau_motor: np.ndarray, theta: np.ndarray, dt: float, max_dela
     sign = 1 if coef[0] > 0 else -1
     coef = coef * sign
     coulomb = max(0.0, float(coef[2])) if friction else 0.0
-    return WheelIdentification(float(coef[0]), max(0.0, float(coef[1])), coulomb, max(0, int(d) - 1), float(r2),
-                              sign)
+    return WheelIdentification(
+        float(coef[0]), max(0.0, float(coef[1])), coulomb, max(0, int(d) - 1), float(r2), sign
+    )
 
 
-def chirp_torque(t: np.ndarray, amplitude_nm: float, f0_hz: float = 0.3, f1_hz: float = 6.0,
-                 duration_s: float | None = None) -> np.ndarray:
+def chirp_torque(
+    t: np.ndarray,
+    amplitude_nm: float,
+    f0_hz: float = 0.3,
+    f1_hz: float = 6.0,
+    duration_s: float | None = None,
+) -> np.ndarray:
     """A logarithmic torque chirp from ``f0_hz`` to ``f1_hz`` over ``duration_s`` with soft ends."""
     t = np.asarray(t, float)
     duration = float(t[-1] if duration_s is None else duration_s) or 1.0

@@ -16,7 +16,14 @@ from dataclasses import asdict, dataclass, field
 
 #: Fault kinds, each a reason to stop with zero torque.
 EXCEPTION, STALL, DEVICE_LOST, WINDOW_CLOSED, STOP_KEY, INTERRUPTED, WRITER = (
-    "exception", "stall", "device_lost", "window_closed", "stop_key", "interrupted", "writer")
+    "exception",
+    "stall",
+    "device_lost",
+    "window_closed",
+    "stop_key",
+    "interrupted",
+    "writer",
+)
 FAULT_KINDS = (EXCEPTION, STALL, DEVICE_LOST, WINDOW_CLOSED, STOP_KEY, INTERRUPTED, WRITER)
 
 
@@ -46,8 +53,9 @@ class TorqueLimiter:
 
     def __init__(self, max_nm: float, max_rate_nm_per_s: float, dt_s: float):
         if not (max_nm > 0 and max_rate_nm_per_s > 0 and dt_s > 0):
-            raise ValueError(f"limits must be positive: max {max_nm} N*m, rate {max_rate_nm_per_s} N*m/s, "
-                             f"dt {dt_s} s")
+            raise ValueError(
+                f"limits must be positive: max {max_nm} N*m, rate {max_rate_nm_per_s} N*m/s, dt {dt_s} s"
+            )
         self.max_nm = float(max_nm)
         self.max_rate_nm_per_s = float(max_rate_nm_per_s)
         self.max_step = self.max_rate_nm_per_s * dt_s
@@ -69,5 +77,8 @@ class TorqueLimiter:
         return out
 
     def as_dict(self) -> dict:
-        return {"max_torque_nm": self.max_nm, "max_rate_nm_per_s": self.max_rate_nm_per_s,
-                "limited_steps": self.limited}
+        return {
+            "max_torque_nm": self.max_nm,
+            "max_rate_nm_per_s": self.max_rate_nm_per_s,
+            "limited_steps": self.limited,
+        }

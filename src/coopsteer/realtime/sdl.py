@@ -32,8 +32,10 @@ def start(subsystems: int) -> None:
     s.SDL_SetHint(b"SDL_NO_SIGNAL_HANDLERS", b"1")
     missing = subsystems & ~s.SDL_WasInit(0)
     if missing and s.SDL_InitSubSystem(missing) != 0:
-        raise DeviceError(f"SDL could not start ({s.SDL_GetError().decode(errors='replace')}); "
-                          "set SDL_VIDEODRIVER=dummy to run without a display")
+        raise DeviceError(
+            f"SDL could not start ({s.SDL_GetError().decode(errors='replace')}); "
+            "set SDL_VIDEODRIVER=dummy to run without a display"
+        )
     _started.add(subsystems)
 
 

@@ -111,15 +111,25 @@ class SessionPlan:
             "rig": self.rig.model_dump(mode="json"),
             "scenario_def": self.scenario.model_dump(mode="json"),
             "participants": [{"id": self.pid} if person else self.participant_params().as_dict()],
-            "design": [{"scenario": self.scenario.name, "participant_index": 0, "participant": self.pid,
-                        "condition": c, "position": i, "log": log_name(self.scenario.name, self.pid, c)}
-                       for i, c in enumerate(order)],
+            "design": [
+                {
+                    "scenario": self.scenario.name,
+                    "participant_index": 0,
+                    "participant": self.pid,
+                    "condition": c,
+                    "position": i,
+                    "log": log_name(self.scenario.name, self.pid, c),
+                }
+                for i, c in enumerate(order)
+            ],
         }
 
 
 def _comparable(manifest: dict) -> dict:
-    return {k: manifest.get(k) for k in ("kind", "seed", "scenarios", "participant", "order", "settings",
-                                          "scenario_def")}
+    return {
+        k: manifest.get(k)
+        for k in ("kind", "seed", "scenarios", "participant", "order", "settings", "scenario_def")
+    }
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -152,18 +162,23 @@ def prepare_folder(out: Path, plan: SessionPlan, resume: bool) -> dict:
         except json.JSONDecodeError:
             raise ConfigError(f"{path} is not valid JSON; use another --out folder") from None
         if _comparable(old) != _comparable(manifest):
-            raise ConfigError(f"{out} holds another session (participant {old.get('participant')}, other "
-                              "settings, seed or scenario); use another --out folder")
+            raise ConfigError(
+                f"{out} holds another session (participant {old.get('participant')}, other "
+                "settings, seed or scenario); use another --out folder"
+            )
         if not resume:
             done = [d["log"] for d in manifest["design"] if measured_done(out / "logs" / d["log"])]
-            raise ConfigError(f"{out} already holds this session ({len(done)} of {len(manifest['design'])} "
-                              "measured drives done); pass --resume to continue it, or use another --out folder")
+            raise ConfigError(
+                f"{out} already holds this session ({len(done)} of {len(manifest['design'])} "
+                "measured drives done); pass --resume to continue it, or use another --out folder"
+            )
         manifest["drives"] = old.get("drives", [])
     else:
         for d in manifest["design"]:
             if (out / "logs" / d["log"]).exists():
-                raise ConfigError(f"{out / 'logs' / d['log']} exists but {out} has no manifest; "
-                                  "use another --out folder")
+                raise ConfigError(
+                    f"{out / 'logs' / d['log']} exists but {out} has no manifest; use another --out folder"
+                )
         manifest["drives"] = []
     return manifest
 
@@ -210,15 +225,28 @@ class Session:
         summary.pop("late_p99_ms", None)
         summary.pop("late_max_ms", None)
         summary["cpu_share_loop"] = sum(cpu) / wall if wall else 0.0
-        summary["drives"] = [{"kind": r.meta.get("kind"), "condition": r.meta.get("condition"),
-                              "log": str(r.path.relative_to(self.out)) if r.path else None,
-                              "end_reason": r.end_reason, **r.timing} for r in self.results]
+        summary["drives"] = [
+            {
+                "kind": r.meta.get("kind"),
+                "condition": r.meta.get("condition"),
+                "log": str(r.path.relative_to(self.out)) if r.path else None,
+                "end_reason": r.end_reason,
+                **r.timing,
+            }
+            for r in self.results
+        ]
         _write_json(self.out / TIMING, summary)
 
     # -- one drive ----------------------------------------------------------------------
     def _trial(self, condition: str, scenario: Scenario, duration_s: float | None) -> Trial:
-        return Trial(self.plan.settings.with_condition(condition), self.plan.participant_params(), scenario,
-                     self.plan.seed, hand_source=self.device.hand_source, duration_s=duration_s)
+        return Trial(
+            self.plan.settings.with_condition(condition),
+            self.plan.participant_params(),
+            scenario,
+            self.plan.seed,
+            hand_source=self.device.hand_source,
+            duration_s=duration_s,
+        )
 
     def _pause(self, title: str, lines: list[str], experimenter: list[str]) -> None:
         """Wait on the pause screen for Space (Esc or closing the window ends the session)."""
@@ -237,37 +265,71 @@ class Session:
                     raise SessionStopped(Fault(WINDOW_CLOSED, "the window was closed at the pause screen"))
             time.sleep(1 / 30)
 
-    def drive(self, kind: str, condition: str, scenario: Scenario, out: Path, fault_out: Path | None,
-              stop_on_done: bool = True, duration_s: float | None = None, position: int | None = None,
-              title: str = "") -> DriveResult:
+    def drive(
+        self,
+        kind: str,
+        condition: str,
+        scenario: Scenario,
+        out: Path,
+        fault_out: Path | None,
+        stop_on_done: bool = True,
+        duration_s: float | None = None,
+        position: int | None = None,
+        title: str = "",
+    ) -> DriveResult:
         """Pause screen, then one drive; its log at ``out`` (or ``fault_out`` after a fault)."""
         self.n_drives += 1
         person = self.device.hand_source != VIRTUAL
-        lines = {"familiarisation": ["Drive on the empty road to get used to the wheel."],
-                 "practice": ["Practice: drive and overtake as you like."],
-                 "measured": ["Measured drive: overtake the slower vehicles as you like."],
-                 "free": ["Free drive."]}[kind]
-        self._pause(title or f"Drive {self.n_drives}", lines,
-                    [f"{kind}  condition {condition}  scenario {scenario.name}  participant {self.plan.pid}"])
+        lines = {
+            "familiarisation": ["Drive on the empty road to get used to the wheel."],
+            "practice": ["Practice: drive and overtake as you like."],
+            "measured": ["Measured drive: overtake the slower vehicles as you like."],
+            "free": ["Free drive."],
+        }[kind]
+        self._pause(
+            title or f"Drive {self.n_drives}",
+            lines,
+            [f"{kind}  condition {condition}  scenario {scenario.name}  participant {self.plan.pid}"],
+        )
         trial = self._trial(condition, scenario, duration_s)
         meta = trial.metadata()
         if person:
             meta["participant_params"] = None
         meta.update(position=position, kind=kind)
         stream = self.out / STREAMS / (out.stem + STREAM_SUFFIX)
-        result = run_drive(trial, self.device, self.plan.rig, stream, out, fault_out, meta=meta, view=self.view,
-                           kind=kind, stop_on_done=stop_on_done, allow_next=kind in ("practice", "familiarisation"),
-                           on_start=self.on_start)
+        result = run_drive(
+            trial,
+            self.device,
+            self.plan.rig,
+            stream,
+            out,
+            fault_out,
+            meta=meta,
+            view=self.view,
+            kind=kind,
+            stop_on_done=stop_on_done,
+            allow_next=kind in ("practice", "familiarisation"),
+            on_start=self.on_start,
+        )
         self.results.append(result)
-        self.manifest["drives"].append({"kind": kind, "condition": condition, "position": position,
-                                        "log": str(result.path.relative_to(self.out)),
-                                        "end_reason": result.end_reason, "lane_changes": result.lane_changes,
-                                        "duration_s": result.meta.get("duration_s"),
-                                        "fault": result.fault.as_dict() if result.fault else None})
+        self.manifest["drives"].append(
+            {
+                "kind": kind,
+                "condition": condition,
+                "position": position,
+                "log": str(result.path.relative_to(self.out)),
+                "end_reason": result.end_reason,
+                "lane_changes": result.lane_changes,
+                "duration_s": result.meta.get("duration_s"),
+                "fault": result.fault.as_dict() if result.fault else None,
+            }
+        )
         self._save_manifest("running")
         self._save_timing()
-        self.echo(f"  {kind} {condition}: {result.end_reason} after {result.meta.get('duration_s', 0):.1f} s, "
-                  f"log {result.path.relative_to(self.out)}")
+        self.echo(
+            f"  {kind} {condition}: {result.end_reason} after {result.meta.get('duration_s', 0):.1f} s, "
+            f"log {result.path.relative_to(self.out)}"
+        )
         if result.fault is not None:
             raise SessionStopped(result.fault)
         return result
@@ -287,9 +349,16 @@ class Session:
         try:
             if plan.free:
                 cond = plan.condition
-                self.drive("free", cond, plan.scenario, out / "logs" / log_name(name, pid, cond),
-                           out / "aborted" / f"{Path(log_name(name, pid, cond)).stem}-{stamp}.parquet",
-                           duration_s=plan.duration_s, position=0, title="Free drive")
+                self.drive(
+                    "free",
+                    cond,
+                    plan.scenario,
+                    out / "logs" / log_name(name, pid, cond),
+                    out / "aborted" / f"{Path(log_name(name, pid, cond)).stem}-{stamp}.parquet",
+                    duration_s=plan.duration_s,
+                    position=0,
+                    title="Free drive",
+                )
             else:
                 self._protocol(proto, name, pid, stamp)
         except SessionStopped:
@@ -311,29 +380,59 @@ class Session:
         if not todo:
             self.echo("every measured drive of this session is already done")
             return
-        if proto.familiarisation_s > 0 and not any(d["kind"] == "familiarisation" for d in self.manifest["drives"]):
-            empty = plan.scenario.model_copy(update={"vehicle": (), "max_duration_s": proto.familiarisation_s})
+        if proto.familiarisation_s > 0 and not any(
+            d["kind"] == "familiarisation" for d in self.manifest["drives"]
+        ):
+            empty = plan.scenario.model_copy(
+                update={"vehicle": (), "max_duration_s": proto.familiarisation_s}
+            )
             dur = min(proto.familiarisation_s, plan.duration_s or proto.familiarisation_s)
             stem = Path(log_name(name, pid, "none")).stem.removesuffix("-none")
-            self.drive("familiarisation", "none", empty, out / "practice" / f"{stem}-familiarisation.parquet", None,
-                       stop_on_done=False, duration_s=dur, title="Familiarisation")
+            self.drive(
+                "familiarisation",
+                "none",
+                empty,
+                out / "practice" / f"{stem}-familiarisation.parquet",
+                None,
+                stop_on_done=False,
+                duration_s=dur,
+                title="Familiarisation",
+            )
         for position, cond in enumerate(order):
             if cond not in todo:
                 continue
             stem = Path(log_name(name, pid, cond)).stem
             lane_changes, n = 0, 0
-            while (proto.practice_lane_changes > 0 and lane_changes < proto.practice_lane_changes
-                   and n < proto.max_practice_drives):
+            while (
+                proto.practice_lane_changes > 0
+                and lane_changes < proto.practice_lane_changes
+                and n < proto.max_practice_drives
+            ):
                 n += 1
                 path = out / "practice" / f"{stem}-practice{n}-{stamp}.parquet"
-                res = self.drive("practice", cond, plan.scenario, path, None, duration_s=plan.duration_s,
-                                 position=position, title=f"Condition {position + 1} of 3: practice {n}")
+                res = self.drive(
+                    "practice",
+                    cond,
+                    plan.scenario,
+                    path,
+                    None,
+                    duration_s=plan.duration_s,
+                    position=position,
+                    title=f"Condition {position + 1} of 3: practice {n}",
+                )
                 lane_changes += res.lane_changes
                 if res.end_reason == NEXT:
                     break
-            self.drive("measured", cond, plan.scenario, out / "logs" / log_name(name, pid, cond),
-                       out / "aborted" / f"{stem}-{stamp}.parquet", duration_s=plan.duration_s, position=position,
-                       title=f"Condition {position + 1} of 3: measured drive")
+            self.drive(
+                "measured",
+                cond,
+                plan.scenario,
+                out / "logs" / log_name(name, pid, cond),
+                out / "aborted" / f"{stem}-{stamp}.parquet",
+                duration_s=plan.duration_s,
+                position=position,
+                title=f"Condition {position + 1} of 3: measured drive",
+            )
 
     def _thanks(self) -> None:
         if self.view is None:

@@ -28,8 +28,18 @@ from coopsteer.realtime import sdl as _sdl
 from coopsteer.realtime.config import ViewConfig
 from coopsteer.scenario.traffic import VEHICLE_WIDTH_M, vehicle_x
 
-VERTEX = np.dtype([("x", "<f4"), ("y", "<f4"), ("r", "u1"), ("g", "u1"), ("b", "u1"), ("a", "u1"),
-                   ("tu", "<f4"), ("tv", "<f4")])
+VERTEX = np.dtype(
+    [
+        ("x", "<f4"),
+        ("y", "<f4"),
+        ("r", "u1"),
+        ("g", "u1"),
+        ("b", "u1"),
+        ("a", "u1"),
+        ("tu", "<f4"),
+        ("tv", "<f4"),
+    ]
+)
 NEAR_M = 2.0
 HORIZON = 0.42
 DASH_M, GAP_M = 8.0, 12.0
@@ -69,7 +79,11 @@ class Camera:
         f = dx * c + dy * s
         left = -dx * s + dy * c
         fs = np.maximum(f, 1e-3)
-        return self.cx - self.focal * left / fs, self.cy + self.focal * (self.height - np.asarray(zs, float)) / fs, f
+        return (
+            self.cx - self.focal * left / fs,
+            self.cy + self.focal * (self.height - np.asarray(zs, float)) / fs,
+            f,
+        )
 
 
 def _font_path() -> str | None:
@@ -174,13 +188,21 @@ class View:
         self.surface = None
         if window:
             flags = s.SDL_WINDOW_SHOWN | (s.SDL_WINDOW_FULLSCREEN_DESKTOP if cfg.fullscreen else 0)
-            self.window = s.SDL_CreateWindow(title.encode(), s.SDL_WINDOWPOS_CENTERED, s.SDL_WINDOWPOS_CENTERED,
-                                             cfg.width, cfg.height, flags)
+            self.window = s.SDL_CreateWindow(
+                title.encode(),
+                s.SDL_WINDOWPOS_CENTERED,
+                s.SDL_WINDOWPOS_CENTERED,
+                cfg.width,
+                cfg.height,
+                flags,
+            )
             if not self.window:
                 from coopsteer.realtime.devices.base import DeviceError
 
-                raise DeviceError(f"cannot open a window ({_sdl.error()}); run on a display, or use --headless "
-                                  "with --device virtual, sdl or can")
+                raise DeviceError(
+                    f"cannot open a window ({_sdl.error()}); run on a display, or use --headless "
+                    "with --device virtual, sdl or can"
+                )
             self.renderer = s.SDL_CreateRenderer(self.window, -1, s.SDL_RENDERER_ACCELERATED)
             if not self.renderer:
                 self.renderer = s.SDL_CreateRenderer(self.window, -1, s.SDL_RENDERER_SOFTWARE)
@@ -188,7 +210,9 @@ class View:
             s.SDL_GetRendererOutputSize(self.renderer, ctypes.byref(w), ctypes.byref(h))
             self.width, self.height = w.value, h.value
         else:
-            self.surface = s.SDL_CreateRGBSurfaceWithFormat(0, cfg.width, cfg.height, 32, s.SDL_PIXELFORMAT_ARGB8888)
+            self.surface = s.SDL_CreateRGBSurfaceWithFormat(
+                0, cfg.width, cfg.height, 32, s.SDL_PIXELFORMAT_ARGB8888
+            )
             self.renderer = s.SDL_CreateSoftwareRenderer(self.surface)
         if not self.renderer:
             raise RuntimeError(f"cannot create an SDL renderer ({_sdl.error()})")
@@ -203,8 +227,15 @@ class View:
     def camera(self, x: float, y: float, psi: float) -> Camera:
         """The camera at the driver's eye of a host vehicle with CG (x, y) and heading psi."""
         lat = self.cfg.eye_lateral_m
-        return Camera(x - lat * math.sin(psi), y + lat * math.cos(psi), psi, self.cfg.eye_height_m, self.focal,
-                      self.cx, self.cy)
+        return Camera(
+            x - lat * math.sin(psi),
+            y + lat * math.cos(psi),
+            psi,
+            self.cfg.eye_height_m,
+            self.focal,
+            self.cx,
+            self.cy,
+        )
 
     def _geometry(self, verts: np.ndarray) -> None:
         if verts.size == 0:
@@ -271,8 +302,9 @@ class View:
         rgb = np.asarray(top, float) * (1 - k) + np.asarray(bottom, float) * k
         a = alpha_top * (1 - k) + alpha_bottom * k
         pix = np.ascontiguousarray(np.concatenate([rgb, a], axis=1).astype(np.uint8)[:, None, :])
-        surf = s.SDL_CreateRGBSurfaceWithFormatFrom(pix.ctypes.data_as(ctypes.c_void_p), 1, n, 32, 4,
-                                                    s.SDL_PIXELFORMAT_ABGR8888)
+        surf = s.SDL_CreateRGBSurfaceWithFormatFrom(
+            pix.ctypes.data_as(ctypes.c_void_p), 1, n, 32, 4, s.SDL_PIXELFORMAT_ABGR8888
+        )
         tex = s.SDL_CreateTextureFromSurface(self.renderer, surf)
         s.SDL_FreeSurface(surf)
         s.SDL_SetTextureBlendMode(tex, s.SDL_BLENDMODE_BLEND)
@@ -286,8 +318,16 @@ class View:
             return
         yl, yr = yc + 0.5 * VEHICLE_WIDTH_M, yc - 0.5 * VEHICLE_WIDTH_M
         hgt = VEHICLE_HEIGHT_M
-        parts = [self._ground_quads(cam, np.array([x0 - 0.3]), np.array([x1 + 0.3]), np.array([yr - 0.2]),
-                                    np.array([yl + 0.2]), SHADOW)]
+        parts = [
+            self._ground_quads(
+                cam,
+                np.array([x0 - 0.3]),
+                np.array([x1 + 0.3]),
+                np.array([yr - 0.2]),
+                np.array([yl + 0.2]),
+                SHADOW,
+            )
+        ]
 
         def face(xs, ys, zs, colour):
             u, v, f = cam.project(np.array(xs), np.array(ys), np.array(zs))
@@ -300,8 +340,9 @@ class View:
             parts.append(face([x0, x1, x1, x0], [yr] * 4, [0, 0, hgt, hgt], dark))
         parts.append(face([x0] * 4, [yr, yl, yl, yr], [0.25, 0.25, hgt, hgt], rgb))  # rear
         parts.append(face([x0] * 4, [yr, yl, yl, yr], [0.0, 0.0, 0.25, 0.25], (25, 25, 25)))  # bumper, wheels
-        parts.append(face([x0] * 4, [yr + 0.2, yl - 0.2, yl - 0.25, yr + 0.25], [0.95, 0.95, 1.38, 1.38],
-                          (35, 45, 60)))  # rear window
+        parts.append(
+            face([x0] * 4, [yr + 0.2, yl - 0.2, yl - 0.25, yr + 0.25], [0.95, 0.95, 1.38, 1.38], (35, 45, 60))
+        )  # rear window
         for ya, yb in ((yr + 0.05, yr + 0.35), (yl - 0.35, yl - 0.05)):  # tail lights
             parts.append(face([x0] * 4, [ya, yb, yb, ya], [0.65, 0.65, 0.85, 0.85], (200, 20, 20)))
         self._geometry(np.concatenate(parts))
@@ -411,7 +452,9 @@ class View:
         event = s.SDL_Event()
         while s.SDL_PollEvent(ctypes.byref(event)):
             kind = event.type
-            if kind == s.SDL_QUIT or (kind == s.SDL_WINDOWEVENT and event.window.event == s.SDL_WINDOWEVENT_CLOSE):
+            if kind == s.SDL_QUIT or (
+                kind == s.SDL_WINDOWEVENT and event.window.event == s.SDL_WINDOWEVENT_CLOSE
+            ):
                 actions.append("quit")
             elif kind == s.SDL_KEYDOWN and not event.key.repeat:
                 sym = event.key.keysym.sym
@@ -432,8 +475,13 @@ class View:
         """The current frame as an (height, width, 3) uint8 RGB array."""
         s = _sdl.sdl()
         buf = np.zeros((self.height, self.width, 4), np.uint8)
-        rc = s.SDL_RenderReadPixels(self.renderer, None, s.SDL_PIXELFORMAT_ABGR8888,
-                                    buf.ctypes.data_as(ctypes.c_void_p), self.width * 4)
+        rc = s.SDL_RenderReadPixels(
+            self.renderer,
+            None,
+            s.SDL_PIXELFORMAT_ABGR8888,
+            buf.ctypes.data_as(ctypes.c_void_p),
+            self.width * 4,
+        )
         if rc != 0:
             raise RuntimeError(f"cannot read the frame back ({_sdl.error()})")
         return buf[:, :, :3].copy()
@@ -473,8 +521,9 @@ def save_png(rgb: np.ndarray, path: str | os.PathLike) -> None:
 
         data = np.ascontiguousarray(rgb)
         h, w = data.shape[:2]
-        surf = s.SDL_CreateRGBSurfaceWithFormatFrom(data.ctypes.data_as(ctypes.c_void_p), w, h, 24, w * 3,
-                                                    s.SDL_PIXELFORMAT_RGB24)
+        surf = s.SDL_CreateRGBSurfaceWithFormatFrom(
+            data.ctypes.data_as(ctypes.c_void_p), w, h, 24, w * 3, s.SDL_PIXELFORMAT_RGB24
+        )
         rc = img.IMG_SavePNG(surf, str(path).encode())
         s.SDL_FreeSurface(surf)
         if rc == 0:

@@ -90,11 +90,15 @@ def open_bus(cfg: CanRigConfig):
     try:
         return can.Bus(**kwargs)
     except can.exceptions.CanInterfaceNotImplementedError as exc:
-        raise DeviceError(f"CAN interface '{cfg.interface}' is not available ({exc}); set can.interface or "
-                          "--can-interface to one python-can supports (socketcan, pcan, kvaser, virtual, ...)") from None
+        raise DeviceError(
+            f"CAN interface '{cfg.interface}' is not available ({exc}); set can.interface or "
+            "--can-interface to one python-can supports (socketcan, pcan, kvaser, virtual, ...)"
+        ) from None
     except (can.CanError, OSError, ValueError) as exc:
-        raise DeviceError(f"cannot open CAN channel '{cfg.channel}' on '{cfg.interface}' ({exc}); check that the "
-                          "adapter is plugged in and up (ip link set can0 up type can bitrate 1000000)") from None
+        raise DeviceError(
+            f"cannot open CAN channel '{cfg.channel}' on '{cfg.interface}' ({exc}); check that the "
+            "adapter is plugged in and up (ip link set can0 up type can bitrate 1000000)"
+        ) from None
 
 
 class CanRig(Device):
@@ -124,9 +128,10 @@ class CanRig(Device):
         got = "only angle frames" if self.t_angle else "only torque frames" if self.t_torque else "no frames"
         self._close()
         raise DeviceError(
-            f"{got} from the CAN rig on {self.cfg.interface}:{self.cfg.channel} within {self.cfg.connect_timeout_s} s "
-            f"(expects ids 0x{self.cfg.angle_id:03X} and 0x{self.cfg.torque_id:03X}); is the rig on, the bitrate "
-            f"{self.cfg.bitrate} and the ids right?")
+            f"{got} from the CAN rig on {self.cfg.interface}:{self.cfg.channel} within "
+            f"{self.cfg.connect_timeout_s} s (expects ids 0x{self.cfg.angle_id:03X} and "
+            f"0x{self.cfg.torque_id:03X}); is the rig on, the bitrate {self.cfg.bitrate} and the ids right?"
+        )
 
     def _drain(self, timeout: float = 0.0) -> None:
         bus, cfg = self.bus, self.cfg
@@ -135,8 +140,12 @@ class CanRig(Device):
             now = time.perf_counter()
             if msg.arbitration_id == cfg.angle_id and msg.dlc >= 8:
                 theta, rate, _, status = decode_angle(msg.data)
-                self.theta, self.rate, self.status, self.t_angle = cfg.angle_sign * theta, cfg.angle_sign * rate, \
-                    status, now
+                self.theta, self.rate, self.status, self.t_angle = (
+                    cfg.angle_sign * theta,
+                    cfg.angle_sign * rate,
+                    status,
+                    now,
+                )
             elif msg.arbitration_id == cfg.torque_id and msg.dlc >= 4:
                 tau, _, status = decode_torque(msg.data)
                 self.tau_c, self.t_torque = cfg.torque_sign * tau, now
@@ -148,7 +157,9 @@ class CanRig(Device):
         now = time.perf_counter()
         stale = now - min(self.t_angle, self.t_torque)
         if stale > self.timeout_s:
-            raise DeviceLost(f"no frame from the CAN rig for {stale * 1e3:.0f} ms (limit {self.cfg.timeout_ms:g} ms)")
+            raise DeviceLost(
+                f"no frame from the CAN rig for {stale * 1e3:.0f} ms (limit {self.cfg.timeout_ms:g} ms)"
+            )
         if self.status & STATUS_ESTOP:
             raise DeviceLost("the rig reports its emergency stop")
         if self.status & STATUS_AMP_FAULT:
@@ -226,12 +237,27 @@ class SimulatedCanRig:
                 msg = bus.recv(0.0)
             wheel.advance(torque if enabled else 0.0)
             if not self.silent:
-                status = STATUS_SENSOR_OK | (STATUS_MOTOR_ENABLED if enabled else 0) | (STATUS_ESTOP if self.estop else 0)
-                bus.send(can.Message(arbitration_id=cfg.angle_id, is_extended_id=False,
-                                     data=encode_angle(cfg.angle_sign * wheel.theta, cfg.angle_sign * wheel.theta_dot,
-                                                       k, status)))
-                bus.send(can.Message(arbitration_id=cfg.torque_id, is_extended_id=False,
-                                     data=encode_torque(cfg.torque_sign * wheel.tau_hand, k, status)))
+                status = (
+                    STATUS_SENSOR_OK
+                    | (STATUS_MOTOR_ENABLED if enabled else 0)
+                    | (STATUS_ESTOP if self.estop else 0)
+                )
+                bus.send(
+                    can.Message(
+                        arbitration_id=cfg.angle_id,
+                        is_extended_id=False,
+                        data=encode_angle(
+                            cfg.angle_sign * wheel.theta, cfg.angle_sign * wheel.theta_dot, k, status
+                        ),
+                    )
+                )
+                bus.send(
+                    can.Message(
+                        arbitration_id=cfg.torque_id,
+                        is_extended_id=False,
+                        data=encode_torque(cfg.torque_sign * wheel.tau_hand, k, status),
+                    )
+                )
             k += 1
             next_t += self.dt
             delay = next_t - time.perf_counter()

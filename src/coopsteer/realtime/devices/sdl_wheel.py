@@ -61,8 +61,14 @@ def list_joysticks() -> list[dict]:
         js = s.SDL_JoystickOpen(i)
         if not js:
             continue
-        out.append({"index": i, "name": (s.SDL_JoystickName(js) or b"?").decode(errors="replace"),
-                    "axes": s.SDL_JoystickNumAxes(js), "force_feedback": bool(s.SDL_JoystickIsHaptic(js) == 1)})
+        out.append(
+            {
+                "index": i,
+                "name": (s.SDL_JoystickName(js) or b"?").decode(errors="replace"),
+                "axes": s.SDL_JoystickNumAxes(js),
+                "force_feedback": bool(s.SDL_JoystickIsHaptic(js) == 1),
+            }
+        )
         s.SDL_JoystickClose(js)
     return out
 
@@ -74,12 +80,16 @@ class SdlHaptic:
         s = _sdl.sdl()
         self._s = s
         if s.SDL_JoystickIsHaptic(joystick) != 1:
-            raise DeviceError(f"SDL wheel '{name}' has no force feedback; use a force-feedback wheel, "
-                              "--device keyboard, or --device can for a rig")
+            raise DeviceError(
+                f"SDL wheel '{name}' has no force feedback; use a force-feedback wheel, "
+                "--device keyboard, or --device can for a rig"
+            )
         self.h = s.SDL_HapticOpenFromJoystick(joystick)
         if not self.h:
-            raise DeviceError(f"cannot open the force feedback of '{name}' ({_sdl.error()}); "
-                              "check the device permissions (/dev/input/event*)")
+            raise DeviceError(
+                f"cannot open the force feedback of '{name}' ({_sdl.error()}); "
+                "check the device permissions (/dev/input/event*)"
+            )
         if not s.SDL_HapticQuery(self.h) & s.SDL_HAPTIC_CONSTANT:
             s.SDL_HapticClose(self.h)
             raise DeviceError(f"SDL wheel '{name}' has no constant-force effect; it cannot render torque")
@@ -151,24 +161,36 @@ class SdlWheel(Device):
         self.js = None
         self.haptic = None
         self.joystick_name = ""
-        self.observer = WheelObserver(cfg.inertia_kgm2, cfg.damping_nms_per_rad, dt, self.quantum,
-                                      cfg.hand_torque_noise, cfg.angle_noise_rad, cfg.coulomb_nm,
-                                      int(round(cfg.command_delay_ms * 1e-3 / dt)))
+        self.observer = WheelObserver(
+            cfg.inertia_kgm2,
+            cfg.damping_nms_per_rad,
+            dt,
+            self.quantum,
+            cfg.hand_torque_noise,
+            cfg.angle_noise_rad,
+            cfg.coulomb_nm,
+            int(round(cfg.command_delay_ms * 1e-3 / dt)),
+        )
 
     def _find(self) -> int:
         found = list_joysticks()
         if not found:
-            raise DeviceError("no SDL joystick or wheel found; connect the wheel (check `ls /dev/input`) "
-                              "or use --device keyboard")
+            raise DeviceError(
+                "no SDL joystick or wheel found; connect the wheel (check `ls /dev/input`) "
+                "or use --device keyboard"
+            )
         names = ", ".join(f"{j['index']}: '{j['name']}'" for j in found)
         if self.cfg.name:
             for j in found:
                 if self.cfg.name.lower() in j["name"].lower():
                     return j["index"]
-            raise DeviceError(f"no SDL wheel named like '{self.cfg.name}' (found {names}); fix --wheel or sdl.name")
+            raise DeviceError(
+                f"no SDL wheel named like '{self.cfg.name}' (found {names}); fix --wheel or sdl.name"
+            )
         if self.cfg.index >= len(found):
-            raise DeviceError(f"SDL wheel index {self.cfg.index} does not exist (found {names}); fix --wheel "
-                              "or sdl.index")
+            raise DeviceError(
+                f"SDL wheel index {self.cfg.index} does not exist (found {names}); fix --wheel or sdl.index"
+            )
         return self.cfg.index
 
     def open(self) -> None:
@@ -181,8 +203,10 @@ class SdlWheel(Device):
         n_axes = s.SDL_JoystickNumAxes(self.js)
         if self.cfg.axis >= n_axes:
             s.SDL_JoystickClose(self.js)
-            raise DeviceError(f"'{self.joystick_name}' has {n_axes} axes; sdl.axis = {self.cfg.axis} does not "
-                              f"exist (use 0 to {n_axes - 1})")
+            raise DeviceError(
+                f"'{self.joystick_name}' has {n_axes} axes; sdl.axis = {self.cfg.axis} does not "
+                f"exist (use 0 to {n_axes - 1})"
+            )
         try:
             self.haptic = self.haptic_factory(self.js, self.joystick_name)
         except DeviceError:

@@ -34,9 +34,17 @@ class SimulatedWheel:
         Integration substeps per period (semi-implicit Euler).
     """
 
-    def __init__(self, inertia: float = 0.03, damping: float = 0.05, dt: float = 1e-3, coulomb: float = 0.0,
-                 hand: Callable[[float, float, float], float] | None = None, delay_steps: int = 0,
-                 substeps: int = 10, range_rad: float = math.radians(900.0)):
+    def __init__(
+        self,
+        inertia: float = 0.03,
+        damping: float = 0.05,
+        dt: float = 1e-3,
+        coulomb: float = 0.0,
+        hand: Callable[[float, float, float], float] | None = None,
+        delay_steps: int = 0,
+        substeps: int = 10,
+        range_rad: float = math.radians(900.0),
+    ):
         self.inertia, self.damping, self.coulomb, self.dt = inertia, damping, coulomb, dt
         self.hand = hand
         self.substeps = substeps
@@ -79,8 +87,15 @@ class SimulatedHaptic:
     ``levels`` keeps every constant-force level played, so tests can check the last one.
     """
 
-    def __init__(self, wheel: SimulatedWheel, joystick=None, axis: int = 0, full_scale_nm: float = 2.2,
-                 ffb_sign: int = 1, axis_sign: int = -1):
+    def __init__(
+        self,
+        wheel: SimulatedWheel,
+        joystick=None,
+        axis: int = 0,
+        full_scale_nm: float = 2.2,
+        ffb_sign: int = 1,
+        axis_sign: int = -1,
+    ):
         self.wheel = wheel
         self.joystick = joystick
         self.axis = axis
@@ -111,8 +126,11 @@ class SimulatedHaptic:
         self.running = False
 
 
-def sine_hand(amplitude_nm: float = 1.0, freqs_hz: tuple[float, ...] = (0.3, 0.7, 1.3),
-              stiffness_nm_per_rad: float = 0.0) -> Callable[[float, float, float], float]:
+def sine_hand(
+    amplitude_nm: float = 1.0,
+    freqs_hz: tuple[float, ...] = (0.3, 0.7, 1.3),
+    stiffness_nm_per_rad: float = 0.0,
+) -> Callable[[float, float, float], float]:
     """A hand torque: a sum of sines of total amplitude ``amplitude_nm``, optionally minus a
     spring that keeps the wheel near the centre (a person holding it)."""
     w = [2 * math.pi * f for f in freqs_hz]

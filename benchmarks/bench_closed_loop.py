@@ -37,7 +37,13 @@ print(json.dumps({"import_s": t1 - t0, "trial_s": t2 - t1, "steps": r.meta["step
 
 def subprocess_trial(env_extra: dict, duration_s: float = 800.0) -> dict:
     env = {**os.environ, **env_extra}
-    out = subprocess.run([sys.executable, "-c", ONE_TRIAL, str(duration_s)], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", ONE_TRIAL, str(duration_s)],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -56,26 +62,36 @@ def main() -> None:
     scen = load_scenario("B")
     people = sample(10, 2015)
     run_trial(Trial(Settings(), people[0], scen, 1))  # warm up
-    trials = [Trial(Settings().with_condition(c), p, scen, 7) for p in people for c in ("none", "gain_tuned", "tlc")]
+    trials = [
+        Trial(Settings().with_condition(c), p, scen, 7) for p in people for c in ("none", "gain_tuned", "tlc")
+    ]
     t0 = time.perf_counter()
     results = run_batch(trials)
     batch_s = time.perf_counter() - t0
     steps = sum(r.meta["steps"] for r in results)
-    print(f"batch of {len(trials)} B trials: {steps:,} steps in {batch_s:.2f} s = {steps / batch_s / 1e6:.2f} M steps/s")
+    print(
+        f"batch of {len(trials)} B trials: {steps:,} steps in {batch_s:.2f} s = "
+        f"{steps / batch_s / 1e6:.2f} M steps/s"
+    )
 
     trial = Trial(Settings(), sample(1, 2015)[0], scen, 2015)
     t0 = time.perf_counter()
     r = run_trial(trial)
     one_s = time.perf_counter() - t0
-    print(f"one B trial: {r.meta['duration_s']:.0f} s of driving, {r.meta['steps']:,} steps in {one_s * 1e3:.0f} ms")
+    print(
+        f"one B trial: {r.meta['duration_s']:.0f} s of driving, {r.meta['steps']:,} steps "
+        f"in {one_s * 1e3:.0f} ms"
+    )
 
     short = Trial(Settings(), sample(1, 2015)[0], scen, 2015, duration_s=30.0)
     t0 = time.perf_counter()
     run_trial(short)
     short_s = time.perf_counter() - t0
     py = subprocess_trial({"NUMBA_DISABLE_JIT": "1"}, 30.0)
-    print(f"first 30 s of it: compiled {short_s * 1e3:.1f} ms, uncompiled {py['trial_s']:.1f} s "
-          f"-> compiled is {py['trial_s'] / short_s:.0f}x faster")
+    print(
+        f"first 30 s of it: compiled {short_s * 1e3:.1f} ms, uncompiled {py['trial_s']:.1f} s "
+        f"-> compiled is {py['trial_s'] / short_s:.0f}x faster"
+    )
 
 
 if __name__ == "__main__":

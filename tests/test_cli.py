@@ -26,8 +26,21 @@ def assert_user_error(result, *words):
 
 def test_run_writes_a_log_and_a_figure(tmp_path):
     out, png = tmp_path / "run.parquet", tmp_path / "run.png"
-    result = invoke("run", "--scenario", "A", "--condition", "tlc", "--participant", 2, "--seed", 7,
-                    "--out", out, "--plot", png)
+    result = invoke(
+        "run",
+        "--scenario",
+        "A",
+        "--condition",
+        "tlc",
+        "--participant",
+        2,
+        "--seed",
+        7,
+        "--out",
+        out,
+        "--plot",
+        png,
+    )
     assert result.exit_code == 0, result.output
     frame, meta = read_parquet(out)
     assert meta["condition"] == "tlc" and meta["participant"] == "P02" and meta["seed"] == 7
@@ -36,7 +49,9 @@ def test_run_writes_a_log_and_a_figure(tmp_path):
 
 
 def test_bad_condition_and_participant(tmp_path):
-    assert_user_error(invoke("run", "--condition", "haptic", "--out", tmp_path / "x.parquet"), "haptic", "none")
+    assert_user_error(
+        invoke("run", "--condition", "haptic", "--out", tmp_path / "x.parquet"), "haptic", "none"
+    )
     assert_user_error(invoke("run", "--participant", 0, "--out", tmp_path / "x.parquet"), "--participant")
     assert not (tmp_path / "x.parquet").exists()
 
@@ -46,8 +61,9 @@ def test_unknown_key_and_out_of_range_value_in_settings(tmp_path):
     bad.write_text("[assist]\nk0 = 0.5\n")
     assert_user_error(invoke("run", "--config", bad, "--out", tmp_path / "x.parquet"), "assist.k0")
     bad.write_text("[steering]\nwheel_inertia_kgm2 = -0.1\n")
-    assert_user_error(invoke("run", "--config", bad, "--out", tmp_path / "x.parquet"), "wheel_inertia_kgm2",
-                      "-0.1")
+    assert_user_error(
+        invoke("run", "--config", bad, "--out", tmp_path / "x.parquet"), "wheel_inertia_kgm2", "-0.1"
+    )
     assert_user_error(invoke("run", "--config", tmp_path / "none.toml"), "does not exist")
 
 
@@ -57,15 +73,19 @@ def test_bad_scenario_file(tmp_path):
     assert_user_error(invoke("run", "--scenario", scen, "--out", tmp_path / "x.parquet"), "lane 3")
     scen.write_text('name = "X"\n[[vehicle]]\nid = "a"\nx_m = 50.0\nspeed_kph = -40.0\n')
     assert_user_error(invoke("run", "--scenario", scen), "speed_kph")
-    scen.write_text('name = "X"\n[[vehicle]]\nid = "a"\nx_m = 50.0\nspeed_kph = 40.0\n'
-                    '[[vehicle]]\nid = "b"\nx_m = 52.0\nspeed_kph = 40.0\n')
+    scen.write_text(
+        'name = "X"\n[[vehicle]]\nid = "a"\nx_m = 50.0\nspeed_kph = 40.0\n'
+        '[[vehicle]]\nid = "b"\nx_m = 52.0\nspeed_kph = 40.0\n'
+    )
     assert_user_error(invoke("run", "--scenario", scen), "overlap")
     assert_user_error(invoke("run", "--scenario", "Z"), "no scenario")
 
 
 def synthetic_log(n=2000, dt=0.01):
     t = np.arange(n) * dt
-    return pd.DataFrame({"t": t, "y": 0.1 * np.sin(t), "theta": 0.01 * np.sin(3 * t), "tau_c": 0.1 * np.cos(t)})
+    return pd.DataFrame(
+        {"t": t, "y": 0.1 * np.sin(t), "theta": 0.01 * np.sin(3 * t), "tau_c": 0.1 * np.cos(t)}
+    )
 
 
 def test_metrics_on_own_csv_logs_and_their_errors(tmp_path):

@@ -14,8 +14,12 @@ import typer
 
 from coopsteer.config import CONDITIONS, ConfigError, Settings, load_config
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="Haptic shared control of steering based on cooperative status (JHRI 2015).")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Haptic shared control of steering based on cooperative status (JHRI 2015).",
+)
 
 
 class UserError(Exception):
@@ -61,7 +65,9 @@ ConfigOpt = Annotated[Path | None, typer.Option("--config", "-c", help="settings
 def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
     condition: Annotated[str, typer.Option(help="none, gain_tuned or tlc")] = "gain_tuned",
-    participant: Annotated[int, typer.Option(help="participant number, 1-based, of the default population")] = 1,
+    participant: Annotated[
+        int, typer.Option(help="participant number, 1-based, of the default population")
+    ] = 1,
     seed: Annotated[int, typer.Option(help="seed of the population and of the trial's noise")] = 2015,
     out: Annotated[Path, typer.Option(help="Parquet log to write")] = Path("run.parquet"),
     plot: Annotated[Path | None, typer.Option(help="PNG of the Fig. 5-style time course")] = None,
@@ -88,15 +94,18 @@ def run(
     if plot is not None:
         result.plot(plot)
     m = result.meta
-    console.print(f"{scen.name} {person.id} {condition}: {m['duration_s']:.1f} s, {m['lane_changes']} lane "
-                  f"changes, {m['collisions']} collision samples, completed={m['completed']} -> {out}")
+    console.print(
+        f"{scen.name} {person.id} {condition}: {m['duration_s']:.1f} s, {m['lane_changes']} lane "
+        f"changes, {m['collisions']} collision samples, completed={m['completed']} -> {out}"
+    )
 
 
 @app.command()
 @reports_errors
 def study(
     out: Annotated[Path, typer.Option(help="study folder to write (resumed if it holds this study)")] = Path(
-        "results"),
+        "results"
+    ),
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
@@ -114,8 +123,10 @@ def study(
     plan = StudyPlan(settings_from(config), names, participants, seed)
     summary = run_study(out, plan)
     report = build_outputs(out)
-    typer.echo(f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
-               f"done). Report: {report.resolve()}")
+    typer.echo(
+        f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
+        f"done). Report: {report.resolve()}"
+    )
 
 
 @app.command()
@@ -134,7 +145,9 @@ def metrics(
     for path in logs:
         frame, meta = read_log(path)
         road = meta.get("settings", {}).get("road", {})
-        row = score(frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left"))
+        row = score(
+            frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
+        )
         row.insert(0, "log", str(path))
         rows.append(row)
     table = pd.concat(rows, ignore_index=True)
@@ -154,8 +167,10 @@ def calibrate(
     participants: Annotated[int, typer.Option(help="virtual participants per evaluation")] = 10,
     seed: Annotated[int, typer.Option(help="seed of the calibration population")] = 1,
     evals: Annotated[int, typer.Option(help="Nelder-Mead evaluations; 0 only scores the settings")] = 0,
-    param: Annotated[list[str] | None, typer.Option(
-        help="a parameter to fit: driver.<name> (its mean) or <table>.<field>; repeatable")] = None,
+    param: Annotated[
+        list[str] | None,
+        typer.Option(help="a parameter to fit: driver.<name> (its mean) or <table>.<field>; repeatable"),
+    ] = None,
     config: ConfigOpt = None,
 ):
     """Score (and optionally fit) the driver population against the paper's Scenario A values."""
@@ -168,8 +183,9 @@ def calibrate(
         try:
             current_value(settings, name)
         except (AttributeError, ValueError):
-            raise UserError(f"--param {name!r} is not a setting; use driver.<parameter> or e.g. "
-                            "vehicle.feel_factor") from None
+            raise UserError(
+                f"--param {name!r} is not a setting; use driver.<parameter> or e.g. vehicle.feel_factor"
+            ) from None
     if evals > 0:
         best, value, table, followed = fit(settings, names, participants, seed, evals)
         typer.echo("fitted: " + ", ".join(f"{k} = {v:.4g}" for k, v in best.items()))

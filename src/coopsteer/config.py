@@ -208,4 +208,3 @@ def load_config(path: str | Path) -> Settings:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"settings file {path} is not valid TOML: {exc}") from None
     return settings_from_dict(data)
-

@@ -49,6 +49,8 @@ def test_period_stats_grow_past_their_capacity():
     assert stats.n == 10
     assert stats.periods() == pytest.approx(np.full(9, 1e-3))
     assert stats.summary()["late_max_ms"] == pytest.approx(0.01)
+    stats.record(0.0125, 0.0125)  # 3.5 ms after the last start: one overrun
+    assert stats.overruns == 1 == stats.summary()["overruns"]
 
 
 def test_limiter_bounds_size_and_rate():

@@ -50,7 +50,7 @@ def test_every_trial_completes_without_collision(trials):
 
 
 def test_none_condition_has_no_assist_torque(trials):
-    for (scen, pid, cond), r in trials.items():
+    for (_scen, _pid, cond), r in trials.items():
         if cond == "none":
             frame = r.to_pandas()
             assert (frame["tau_das"] == 0).all()
@@ -79,7 +79,7 @@ def test_gain_tuned_lane_change_runs_through_state_ii_and_switches(trials):
 
 
 def test_tlc_switches_only_below_the_threshold(trials):
-    for (scen, pid, cond), r in trials.items():
+    for (scen, _pid, cond), r in trials.items():
         if cond != "tlc":
             continue
         frame = r.to_pandas()

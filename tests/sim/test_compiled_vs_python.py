@@ -22,8 +22,9 @@ print(json.dumps({n: log[n].astype(float).tolist() for n in log.dtype.names}))
 
 def run(condition: str, disable_jit: bool) -> dict:
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1" if disable_jit else "0"}
-    out = subprocess.run([sys.executable, "-c", SCRIPT, condition], env=env, capture_output=True, text=True,
-                         check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT, condition], env=env, capture_output=True, text=True, check=True
+    )
     return json.loads(out.stdout)
 
 

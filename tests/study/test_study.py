@@ -39,11 +39,18 @@ def test_folder_holds_every_output(study_dir):
         assert (study_dir / name).is_file(), name
     assert len(list((study_dir / "logs").glob("*.parquet"))) == 6
     figs = {p.name for p in (study_dir / "figures").glob("*.png")}
-    assert {"fig7_rms_e.png", "fig8_rms_tau_c.png", "fig9_max_abs_tau_c.png", "fig10_srr.png",
-            "fig11_max_abs_theta.png"} <= figs
+    assert {
+        "fig7_rms_e.png",
+        "fig8_rms_tau_c.png",
+        "fig9_max_abs_tau_c.png",
+        "fig10_srr.png",
+        "fig11_max_abs_theta.png",
+    } <= figs
     assert any(n.startswith("fig5_A_") for n in figs)
     manifest = json.loads((study_dir / "manifest.json").read_text())
-    assert manifest["seed"] == 7 and manifest["version"] and manifest["settings"]["assist"]["k0_nm_per_m"] == 0.5
+    assert (
+        manifest["seed"] == 7 and manifest["version"] and manifest["settings"]["assist"]["k0_nm_per_m"] == 0.5
+    )
     html = (study_dir / "report.html").read_text()
     assert "data:image/png;base64," in html and "Table 2" in html
 
@@ -59,7 +66,9 @@ def test_table2_has_the_papers_columns_units_and_one_row_per_cell(study_dir):
     metrics = pd.read_csv(study_dir / "metrics.csv")
     assert len(metrics) == 6
     cell = metrics[metrics["condition"] == "none"]["rms_e"]
-    assert core.set_index(["condition", "metric"]).loc[("none", "rms_e"), "mean"] == pytest.approx(cell.mean())
+    assert core.set_index(["condition", "metric"]).loc[("none", "rms_e"), "mean"] == pytest.approx(
+        cell.mean()
+    )
 
 
 def test_same_settings_and_seed_give_an_identical_table(study_dir, tmp_path):

@@ -49,8 +49,16 @@ class Participant:
 
     def without_hands(self) -> Participant:
         """The same participant with hands off the wheel: tau_msl = 0, I_dr = b_dr = 0."""
-        zero = ("steer_gain", "ff_gain", "wander_m", "k_arm_nm_per_rad", "sat_comp", "motor_noise_nm",
-                "arm_inertia_kgm2", "arm_damping_nms_per_rad")
+        zero = (
+            "steer_gain",
+            "ff_gain",
+            "wander_m",
+            "k_arm_nm_per_rad",
+            "sat_comp",
+            "motor_noise_nm",
+            "arm_inertia_kgm2",
+            "arm_damping_nms_per_rad",
+        )
         return Participant(**{**self.as_dict(), **{k: 0.0 for k in zero}})
 
 

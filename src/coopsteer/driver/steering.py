@@ -15,7 +15,8 @@ Salvucci & Gray's two-point model does), the plan ``y_ref`` taken at t - delay s
 lines up with what the driver perceives,
 
 with ``lead`` = delay + activation (the driver anticipates its own lags), and the vehicle's
-position and lateral velocity perceived with a delay ``delay_s`` (about 0.2 s, Salvucci & Gray 2004; Saleh, Mars &
+position and lateral velocity perceived with a delay ``delay_s`` (about 0.2 s, Salvucci & Gray
+2004; Saleh, Mars &
 Sentouh's LAMIH model uses comparable values). The aim ``y_aim`` is the driver's reference
 plus a slowly wandering offset: a second-order Gauss-Markov process (an Ornstein-Uhlenbeck
 process passed through a first-order lag of the same time constant ``wander_tau_s``, so the

@@ -118,7 +118,9 @@ def _uniform_step(time_s: np.ndarray) -> float:
     back = np.flatnonzero(steps <= 0)
     if back.size:
         i = back[0] + 1
-        raise ValueError(f"time_s does not increase at sample {i} (t = {time_s[i]} s after {time_s[i - 1]} s)")
+        raise ValueError(
+            f"time_s does not increase at sample {i} (t = {time_s[i]} s after {time_s[i - 1]} s)"
+        )
     dt = float(np.median(steps))
     off = np.flatnonzero(np.abs(steps - dt) > 0.01 * dt)
     if off.size:

@@ -37,8 +37,10 @@ def tyre_forces(vy, r, delta, p):
     v = p.speed_mps
     alpha_f = delta - (vy + p.lf_m * r) / v
     alpha_r = -(vy - p.lr_m * r) / v
-    return (axle_force(p.cf, alpha_f, p.saturating, p.fyf_max),
-            axle_force(p.cr, alpha_r, p.saturating, p.fyr_max))
+    return (
+        axle_force(p.cf, alpha_f, p.saturating, p.fyf_max),
+        axle_force(p.cr, alpha_r, p.saturating, p.fyr_max),
+    )
 
 
 @jit

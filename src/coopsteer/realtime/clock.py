@@ -111,6 +111,8 @@ class PeriodStats:
         self.starts = np.zeros(max(2, capacity))
         self.late = np.zeros(max(2, capacity))
         self.n = 0
+        self.overruns = 0  # periods longer than overrun_s so far
+        self.last = 0.0
         self.period_s = period_s
         self.overrun_s = overrun_s
 
@@ -122,6 +124,9 @@ class PeriodStats:
             self.late = np.concatenate([self.late, np.zeros_like(self.late)])
         self.starts[n] = now
         self.late[n] = now - deadline
+        if n and now - self.last > self.overrun_s:
+            self.overruns += 1
+        self.last = now
         self.n = n + 1
 
     def periods(self) -> np.ndarray:

@@ -296,7 +296,7 @@ def _recent_timing(loop: HapticLoop) -> dict:
     return {
         "p99_ms": float(np.percentile(per, 99) * 1e3),
         "max_ms": float(per.max() * 1e3),
-        "overruns": int(np.count_nonzero(loop.stats.periods() > loop.stats.overrun_s)),
+        "overruns": loop.stats.overruns,
     }
 
 

@@ -102,6 +102,7 @@ class WheelObserver:
         self.x = np.zeros(3)
         self.delay = np.zeros(max(0, int(delay_steps)) + 1)
         self.delay_pos = 0
+        observer_update(np.zeros(3), self.ad, self.bd, self.gain, 0.0, 0.0)  # compile or load it now
 
     def reset(self, theta: float = 0.0) -> None:
         """Start at rest at angle ``theta`` with no hand torque."""

@@ -69,7 +69,9 @@ class Scenario(BaseModel):
             if v.beside_host is not None:
                 head = by_id.get(v.beside_host)
                 if head is None:
-                    raise ValueError(f"vehicle '{v.id}': beside_host names '{v.beside_host}', which is no vehicle")
+                    raise ValueError(
+                        f"vehicle '{v.id}': beside_host names '{v.beside_host}', which is no vehicle"
+                    )
                 if head.lane != v.lane or head.x_m - v.x_m < v.min_gap_m:
                     raise ValueError(
                         f"vehicle '{v.id}' must start in the lane of '{head.id}' at least min_gap_m behind it"
@@ -115,7 +117,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         source = str(text_path)
     else:
         raise ScenarioError(
-            f"no scenario '{name_or_path}': use one of {', '.join(BUNDLED)} or the path to a scenario .toml file"
+            f"no scenario '{name_or_path}': use one of {', '.join(BUNDLED)} "
+            "or the path to a scenario .toml file"
         )
     try:
         data = tomllib.loads(text)

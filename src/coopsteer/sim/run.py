@@ -111,8 +111,9 @@ class Trial:
 
     def __post_init__(self) -> None:
         cond = self.settings.assist.condition
-        self.params = pack_params(self.settings, self.participant, self.scenario, self.hand_source,
-                                  self.duration_s)
+        self.params = pack_params(
+            self.settings, self.participant, self.scenario, self.hand_source, self.duration_s
+        )
         p = self.params[0]
         self.state = initial_state()
         self.traffic = self.scenario.traffic_array(self.settings.road.n_lanes)
@@ -180,8 +181,13 @@ def run_trial(trial: Trial) -> TrialResult:
     n = simulate(state, params, traffic, trial.rings, trial.delay, trial.noise, trial.sensor, rec_log)
     s = trial.state[0]
     meta = trial.metadata()
-    meta.update(completed=bool(s["done"]), duration_s=float(s["t"]), collisions=int(s["n_collisions"]),
-                lane_changes=int(s["lane_changes"]), steps=int(s["k"]))
+    meta.update(
+        completed=bool(s["done"]),
+        duration_s=float(s["t"]),
+        collisions=int(s["n_collisions"]),
+        lane_changes=int(s["lane_changes"]),
+        steps=int(s["k"]),
+    )
     return TrialResult(log[:n].copy(), meta)
 
 

@@ -58,8 +58,9 @@ def perceive_traffic(s, p, traffic):
         dx = vehicle_x(traffic, i, s.t, s.x) - s.x
         last_dx = max(last_dx, dx)
         seen = abs(dx) < p.visibility
-        if abs(s.y - lane_center(ov.lane, p.lane_width, p.side)) < VEHICLE_WIDTH_M and \
-                abs(dx) < 0.5 * (HOST_LENGTH_M + ov.length):
+        if abs(s.y - lane_center(ov.lane, p.lane_width, p.side)) < VEHICLE_WIDTH_M and abs(dx) < 0.5 * (
+            HOST_LENGTH_M + ov.length
+        ):
             s.collision = 1
         if ov.lane == host_lane and 0.0 < dx < p.visibility and not dx >= s.gap_ahead:
             s.gap_ahead = dx
@@ -108,8 +109,9 @@ def driver_decide(s, p, delay, noise):
     y_seen, ydot_seen = delay[old, 0], delay[old, 1]
     # tactical layer
     if s.mode == KEEP:
-        if s.drv_lane + 1 < p.n_lanes and wants_to_overtake(s.drv_gap, s.drv_closing, p.d_start_gap_m,
-                                                              p.d_start_ttc_s):
+        if s.drv_lane + 1 < p.n_lanes and wants_to_overtake(
+            s.drv_gap, s.drv_closing, p.d_start_gap_m, p.d_start_ttc_s
+        ):
             start_lane_change(s, p, s.drv_lane + 1, y_seen, ydot_seen)
         elif s.drv_lane > 0 and may_return(s.ret_behind, s.ret_ahead, p.d_return_gap_m, p.d_ahead_clear_m):
             start_lane_change(s, p, s.drv_lane - 1, y_seen, ydot_seen)
@@ -119,25 +121,30 @@ def driver_decide(s, p, delay, noise):
     accel_ahead = 0.0
     if s.mode == CHANGE:
         s.y_ref, _, _ = reference_at(s.t, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to, p.d_lc_duration_s)
-        _, _, accel_ahead = reference_at(s.t + p.d_lead_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to,
-                                         p.d_lc_duration_s)
-        y_then, v_then, _ = reference_at(s.t - p.d_delay_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to,
-                                         p.d_lc_duration_s)
+        _, _, accel_ahead = reference_at(
+            s.t + p.d_lead_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to, p.d_lc_duration_s
+        )
+        y_then, v_then, _ = reference_at(
+            s.t - p.d_delay_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to, p.d_lc_duration_s
+        )
         wander_share = blend(s.t - p.d_delay_s, s.lc_t0, p.d_lc_duration_s)
     else:
         s.y_ref = lane_center(s.drv_lane, p.lane_width, p.side)
         y_then, v_then, wander_share = s.y_ref, 0.0, 1.0
     j = min(s.tick, noise.shape[0] - 1)
-    s.wander_raw, s.wander = smooth_wander(s.wander_raw, s.wander, p.d_wander_tau_s, p.d_wander_m, p.driver_dt,
-                                           noise[j, 0])
+    s.wander_raw, s.wander = smooth_wander(
+        s.wander_raw, s.wander, p.d_wander_tau_s, p.d_wander_m, p.driver_dt, noise[j, 0]
+    )
     s.noise_held = ou_step(s.noise_held, p.d_noise_tau_s, p.d_noise_nm, p.driver_dt, noise[j, 1])
     tolerance = p.d_tolerance_m * (1.0 - s.cocontraction)
     y_aim = y_then + wander_share * s.wander
     e_prev = satisficed(y_aim + v_then * p.d_preview_s - (y_seen + ydot_seen * p.d_preview_s), tolerance)
-    s.fb_int = integrate_error(s.fb_int, satisficed(y_aim - y_seen, tolerance), p.d_integral_s, p.driver_dt,
-                               p.lane_width)
+    s.fb_int = integrate_error(
+        s.fb_int, satisficed(y_aim - y_seen, tolerance), p.d_integral_s, p.driver_dt, p.lane_width
+    )
     s.theta_cmd = p.d_ff_gain * feedforward_angle(accel_ahead, p) + compensatory_angle(
-        e_prev, s.fb_int, p.d_gain, p.d_preview_s, p)
+        e_prev, s.fb_int, p.d_gain, p.d_preview_s, p
+    )
     s.tick += 1
 
 
@@ -163,13 +170,16 @@ def update_status(s, p, rings, sensor):
         k = min(s.k, sensor.shape[0] - 1)
         tau_c += p.tau_c_noise * sensor[k, 0]
         ydot += p.ydot_noise * sensor[k, 1]
-    s.c_pos, s.c_count, s.c_total, s.w_c = window_push(rings[0], s.c_pos, s.c_count, s.c_total,
-                                                       pseudo_power(tau_c, ydot))
-    s.das_pos, s.das_count, s.das_total, s.w_das = window_push(rings[1], s.das_pos, s.das_count, s.das_total,
-                                                               pseudo_power(s.tau_das, ydot))
+    s.c_pos, s.c_count, s.c_total, s.w_c = window_push(
+        rings[0], s.c_pos, s.c_count, s.c_total, pseudo_power(tau_c, ydot)
+    )
+    s.das_pos, s.das_count, s.das_total, s.w_das = window_push(
+        rings[1], s.das_pos, s.das_count, s.das_total, pseudo_power(s.tau_das, ydot)
+    )
     if s.tau_msl == s.tau_msl:
-        s.msl_pos, s.msl_count, s.msl_total, s.w_msl = window_push(rings[2], s.msl_pos, s.msl_count,
-                                                                   s.msl_total, pseudo_power(s.tau_msl, ydot))
+        s.msl_pos, s.msl_count, s.msl_total, s.w_msl = window_push(
+            rings[2], s.msl_pos, s.msl_count, s.msl_total, pseudo_power(s.tau_msl, ydot)
+        )
     else:
         s.w_msl = math.nan
     s.status = classify(s.w_c, s.w_das, p.gamma1_sq, p.gamma2_sq)
@@ -187,8 +197,9 @@ def assist_update(s, p, ydot_measured):
         s.tau_das = 0.0
     elif p.condition == GAIN_TUNED:
         s.K = gain_value(s.w_das, s.status, p.k0, p.a, p.b, p.literal)
-        s.target_lane, s.latched = intent_switch(s.target_lane, s.latched, s.status, s.K, p.k0, p.delta_sq,
-                                                 ydot_measured, p.side, p.n_lanes)
+        s.target_lane, s.latched = intent_switch(
+            s.target_lane, s.latched, s.status, s.K, p.k0, p.delta_sq, ydot_measured, p.side, p.n_lanes
+        )
     else:
         s.K = p.k0
         s.target_lane = tlc_switch(s.target_lane, tlc, beyond, p.tlc_threshold)
@@ -209,7 +220,9 @@ def integrate_wheel_arm(s, p):
         return
     i_dr = p.d_i_arm if p.hand_source == VIRTUAL else 0.0
     b_dr = p.d_b_arm if p.hand_source == VIRTUAL else 0.0
-    s.theta_ddot = wheel_acceleration(s.theta_dot, s.tau_msl, s.tau_das, s.tau_v, p.i_str, i_dr, p.b_str, b_dr)
+    s.theta_ddot = wheel_acceleration(
+        s.theta_dot, s.tau_msl, s.tau_das, s.tau_v, p.i_str, i_dr, p.b_str, b_dr
+    )
     s.tau_c = contact_torque(s.tau_msl, s.theta_ddot, s.theta_dot, i_dr, b_dr)
     s.theta, s.theta_dot = integrate_wheel(s.theta, s.theta_dot, s.theta_ddot, p.dt)
 

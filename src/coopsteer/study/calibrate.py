@@ -57,14 +57,17 @@ def simulate_a(settings: Settings, n: int, seed: int) -> tuple[pd.DataFrame, flo
     return pd.concat(rows, ignore_index=True), float(np.mean(followed))
 
 
-def loss(table: pd.DataFrame, followed: float = 1.0, paper: pd.DataFrame | None = None,
-         sd_weight: float = 0.5) -> float:
+def loss(
+    table: pd.DataFrame, followed: float = 1.0, paper: pd.DataFrame | None = None, sd_weight: float = 0.5
+) -> float:
     """Distance of a simulated Scenario A table from the paper's (see the module docstring)."""
     paper = paper_scenario_a() if paper is None else paper
     both = paper.merge(table[table["scenario"] == "A"], on=["condition", "metric"], suffixes=("_p", "_s"))
     z_mean = (both["mean_s"] - both["mean_p"]) / both["sd_p"]
     z_sd = (both["sd_s"] - both["sd_p"]) / both["sd_p"]
-    return float(np.nansum(z_mean**2) + sd_weight * np.nansum(z_sd**2) + MISSED_SWITCH_WEIGHT * (1 - followed))
+    return float(
+        np.nansum(z_mean**2) + sd_weight * np.nansum(z_sd**2) + MISSED_SWITCH_WEIGHT * (1 - followed)
+    )
 
 
 def current_value(settings: Settings, name: str) -> float:
@@ -94,8 +97,9 @@ def evaluate(settings: Settings, n: int = 10, seed: int = 1) -> tuple[float, pd.
     return loss(table, followed), table, followed
 
 
-def calibrate(settings: Settings, names: list[str], n: int = 10, seed: int = 1, max_evals: int = 80,
-              log=None):
+def calibrate(
+    settings: Settings, names: list[str], n: int = 10, seed: int = 1, max_evals: int = 80, log=None
+):
     """Nelder-Mead over the parameters ``names``; returns (best values, loss, table, followed)."""
     from scipy.optimize import minimize
 
@@ -109,8 +113,12 @@ def calibrate(settings: Settings, names: list[str], n: int = 10, seed: int = 1, 
             log(values, value)
         return value
 
-    res = minimize(objective, np.ones_like(start), method="Nelder-Mead",
-                   options={"maxfev": max_evals, "xatol": 1e-3, "fatol": 1e-2})
+    res = minimize(
+        objective,
+        np.ones_like(start),
+        method="Nelder-Mead",
+        options={"maxfev": max_evals, "xatol": 1e-3, "fatol": 1e-2},
+    )
     best = dict(zip(names, res.x * scale, strict=True))
     final, table, followed = evaluate(with_values(settings, best), n, seed)
     return best, final, table, followed

@@ -85,8 +85,12 @@ def _done(path: Path) -> bool:
 def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], out: Path) -> Path:
     """Simulate one trial of the design and write its log atomically."""
     scenario = load_scenario(spec.scenario)
-    trial = Trial(plan.settings.with_condition(spec.condition), participants[spec.participant_index],
-                  scenario, plan.seed)
+    trial = Trial(
+        plan.settings.with_condition(spec.condition),
+        participants[spec.participant_index],
+        scenario,
+        plan.seed,
+    )
     result = run_trial(trial)
     result.meta.update(position=spec.position)
     return result.save(out / "logs" / spec.log_name)

@@ -49,8 +49,13 @@ def time_course(frame: pd.DataFrame, meta: dict | None = None, path: str | Path 
     return fig
 
 
-def lane_change_courses(trials: dict[str, pd.DataFrame], t_cross: dict[str, float], title: str, path,
-                        window_s: tuple[float, float] = (-8.0, 10.0)):
+def lane_change_courses(
+    trials: dict[str, pd.DataFrame],
+    t_cross: dict[str, float],
+    title: str,
+    path,
+    window_s: tuple[float, float] = (-8.0, 10.0),
+):
     """Figs. 5-6: one participant's lane change in every condition, t = 0 at the marker crossing.
 
     ``trials`` maps condition -> log; ``t_cross`` condition -> crossing time [s]. Lateral
@@ -89,8 +94,9 @@ def lane_change_courses(trials: dict[str, pd.DataFrame], t_cross: dict[str, floa
     plt.close(fig)
 
 
-def bar_chart(table: pd.DataFrame, metric: str, ylabel: str, title: str, path,
-              paper: pd.DataFrame | None = None):
+def bar_chart(
+    table: pd.DataFrame, metric: str, ylabel: str, title: str, path, paper: pd.DataFrame | None = None
+):
     """Figs. 7-11: mean with SD error bars per condition, scenarios side by side.
 
     ``table`` has columns ``scenario, condition, metric, mean, sd``; ``paper`` the same for
@@ -98,21 +104,41 @@ def bar_chart(table: pd.DataFrame, metric: str, ylabel: str, title: str, path,
     """
     rows = table[table["metric"] == metric]
     scenarios = sorted(rows["scenario"].unique())
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.6), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(scenarios), figsize=(4.2 * len(scenarios), 3.6), sharey=True, squeeze=False
+    )
     for ax, scen in zip(axes[0], scenarios, strict=True):
         conds = [c for c in CONDITION_LABELS if c in set(rows["condition"])]
         x = np.arange(len(conds))
         sim = rows[rows["scenario"] == scen].set_index("condition").reindex(conds)
-        has_paper = paper is not None and not paper[(paper["scenario"] == scen) & (paper["metric"] == metric)].empty
+        has_paper = (
+            paper is not None and not paper[(paper["scenario"] == scen) & (paper["metric"] == metric)].empty
+        )
         width = 0.38 if has_paper else 0.6
         offset = -width / 2 if has_paper else 0.0
-        ax.bar(x + offset, sim["mean"], width, yerr=sim["sd"], capsize=4,
-               color=[CONDITION_COLORS[c] for c in conds], label="simulated")
+        ax.bar(
+            x + offset,
+            sim["mean"],
+            width,
+            yerr=sim["sd"],
+            capsize=4,
+            color=[CONDITION_COLORS[c] for c in conds],
+            label="simulated",
+        )
         if has_paper:
             pap = paper[(paper["scenario"] == scen) & (paper["metric"] == metric)].set_index("condition")
             pap = pap.reindex(conds)
-            ax.bar(x + width / 2, pap["mean"], width, yerr=pap["sd"], capsize=4, color="white",
-                   edgecolor=[CONDITION_COLORS[c] for c in conds], hatch="//", label="paper")
+            ax.bar(
+                x + width / 2,
+                pap["mean"],
+                width,
+                yerr=pap["sd"],
+                capsize=4,
+                color="white",
+                edgecolor=[CONDITION_COLORS[c] for c in conds],
+                hatch="//",
+                label="paper",
+            )
             ax.legend(fontsize=7)
         ax.set_xticks(x, [CONDITION_LABELS[c] for c in conds])
         ax.set_title(f"Scenario {scen}")

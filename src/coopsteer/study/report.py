@@ -34,8 +34,9 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     for path in sorted((folder / "logs").glob("*.parquet")):
         frame, meta = read_parquet(path)
         road = meta.get("settings", {}).get("road", {})
-        row = metrics(frame, lane_width_m=road.get("lane_width_m", 3.0),
-                      traffic_side=road.get("traffic_side", "left"))
+        row = metrics(
+            frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
+        )
         key = (meta.get("scenario"), meta.get("participant"), meta.get("condition"))
         row.insert(0, "scenario", key[0])
         row.insert(1, "participant", key[1])
@@ -64,25 +65,36 @@ def time_course_figures(logs: dict, figdir: Path, side: float = -1.0) -> list[Pa
     for fig_no, scen in ((5, "A"), (6, "B")):
         people = sorted({k[1] for k in logs if k[0] == scen})[:2]
         for person in people:
-            trials = {c: logs[(scen, person, c)] for c in ("none", "gain_tuned", "tlc") if (scen, person, c) in logs}
+            trials = {
+                c: logs[(scen, person, c)] for c in ("none", "gain_tuned", "tlc") if (scen, person, c) in logs
+            }
             cross = {c: first_crossing(f, 1.5 * side, side) for c, f in trials.items()}
             path = figdir / f"fig{fig_no}_{scen}_{person}.png"
-            lane_change_courses(trials, cross, f"Fig. {fig_no}: Scenario {scen}, {person}, first lane change", path)
+            lane_change_courses(
+                trials, cross, f"Fig. {fig_no}: Scenario {scen}, {person}, first lane change", path
+            )
             out.append(path)
     return out
 
 
 def _img(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode()
-    return f'<figure><img src="data:image/png;base64,{data}" alt="{path.name}"><figcaption>{path.name}</figcaption></figure>'
+    img = f'<img src="data:image/png;base64,{data}" alt="{path.name}">'
+    return f"<figure>{img}<figcaption>{path.name}</figcaption></figure>"
 
 
 def _table_html(frame: pd.DataFrame) -> str:
     return frame.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, classes="t")
 
 
-def write_report(folder: Path, manifest: dict, per_trial: pd.DataFrame, table: pd.DataFrame,
-                 stats: pd.DataFrame, figures: list[Path]) -> Path:
+def write_report(
+    folder: Path,
+    manifest: dict,
+    per_trial: pd.DataFrame,
+    table: pd.DataFrame,
+    stats: pd.DataFrame,
+    figures: list[Path],
+) -> Path:
     """A self-contained HTML report: tables, figures inline, settings and version."""
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>coopsteer study report</title>",
@@ -100,12 +112,19 @@ def write_report(folder: Path, manifest: dict, per_trial: pd.DataFrame, table: p
     ]
     if (table["scenario"] == "A").any():
         parts.append(_table_html(comparison_a(table)))
-    parts += ["<h2>Repeated-measures statistics</h2>", _table_html(stats),
-              "<h2>Figures</h2>", *[_img(p) for p in figures],
-              "<h2>Further metrics</h2>", _table_html(table[~table["metric"].isin(PAPER_METRICS)]),
-              "<h2>Every trial</h2>", _table_html(per_trial),
-              "<h2>Settings</h2><pre>", html.escape(json.dumps(manifest.get("settings", {}), indent=1)),
-              "</pre></body></html>"]
+    parts += [
+        "<h2>Repeated-measures statistics</h2>",
+        _table_html(stats),
+        "<h2>Figures</h2>",
+        *[_img(p) for p in figures],
+        "<h2>Further metrics</h2>",
+        _table_html(table[~table["metric"].isin(PAPER_METRICS)]),
+        "<h2>Every trial</h2>",
+        _table_html(per_trial),
+        "<h2>Settings</h2><pre>",
+        html.escape(json.dumps(manifest.get("settings", {}), indent=1)),
+        "</pre></body></html>",
+    ]
     path = folder / "report.html"
     path.write_text("\n".join(parts))
     return path

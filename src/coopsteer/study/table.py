@@ -25,8 +25,17 @@ def table2(per_trial: pd.DataFrame, metrics: list[str], units: dict[str, str]) -
     for (scen, cond), group in per_trial.groupby(["scenario", "condition"], sort=False):
         for m in metrics:
             values = group[m].dropna()
-            rows.append({"scenario": scen, "condition": cond, "metric": m, "unit": units.get(m, ""),
-                         "mean": values.mean(), "sd": values.std(ddof=1), "n": int(values.size)})
+            rows.append(
+                {
+                    "scenario": scen,
+                    "condition": cond,
+                    "metric": m,
+                    "unit": units.get(m, ""),
+                    "mean": values.mean(),
+                    "sd": values.std(ddof=1),
+                    "n": int(values.size),
+                }
+            )
     out = pd.DataFrame(rows, columns=TABLE2_COLUMNS)
     order = {c: i for i, c in enumerate(CONDITIONS)}
     out["_c"] = out["condition"].map(order)

@@ -53,6 +53,10 @@ class KeyboardDevice(Device):
         elif kind == sdl2.SDL_MOUSEMOTION:
             self.pointer = min(max(2.0 * event.motion.x / max(self.width, 1) - 1.0, -1.0), 1.0)
 
+    def arm(self) -> None:
+        self.hand_tau = 0.0
+        super().arm()
+
     def set_window_size(self, width: int, height: int) -> None:
         self.width = width
 

@@ -1,0 +1,112 @@
+"""Benchmark of the real-time loop: 60 s headless with the virtual device, at real pace.
+
+Runs what ``coopsteer drive --headless --device virtual --duration 60 --out DIR`` runs and checks
+the loop against its targets:
+
+- the rate is held: 1 kHz, as many ticks as milliseconds, mean period 1 ms;
+- p99 of the period error |period - 1 ms| <= 0.1 ms;
+- no period longer than 2 ms (no overrun);
+
+and reports the CPU share the haptic thread uses (sleep-then-spin included) and the whole
+process's. Because a virtual machine can take the CPU away from its guest, the hypervisor's
+steal time and the load average during the run are reported beside the figures.
+
+Usage::
+
+    .venv/bin/python benchmarks/bench_realtime.py [--duration 60] [--out DIR]
+
+Run by hand, never as a test; the figures go into docs/realtime.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+TARGET_P99_ERROR_MS = 0.1
+TARGET_OVERRUN_MS = 2.0
+
+
+def cpu_times() -> tuple[float, float]:
+    """(total, steal) jiffies of all CPUs from /proc/stat (Linux), else zeros."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    except OSError:
+        return 0.0, 0.0
+    values = [float(v) for v in fields]
+    return sum(values), values[7] if len(values) > 7 else 0.0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=60.0, help="seconds of driving (default 60)")
+    parser.add_argument("--out", type=Path, default=None, help="result folder (default: a temporary one)")
+    args = parser.parse_args(argv)
+    out = args.out or Path(tempfile.mkdtemp(prefix="bench-realtime-")) / "run"
+
+    import typer
+
+    from coopsteer.realtime.commands import drive
+
+    total0, steal0 = cpu_times()
+    load0 = os.getloadavg()
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    try:
+        drive(participant=None, scenario="A", device="virtual", out=out, config=None, rig=None, seed=2015,
+              condition="gain_tuned", duration=args.duration, headless=True, overlay=None, fullscreen=False,
+              resume=False, max_torque=None, max_rate=None, wheel=None, can_interface=None, can_channel=None)
+    except typer.Exit as exc:
+        if exc.exit_code:
+            print(f"the drive stopped with exit code {exc.exit_code}; see {out}", file=sys.stderr)
+            return exc.exit_code
+    cpu1, wall1 = time.process_time(), time.perf_counter()
+    total1, steal1 = cpu_times()
+    timing = json.loads((out / "timing.json").read_text())
+    drive_timing = timing["drives"][0]
+    n_cpus = os.cpu_count() or 1
+    steal_share = (steal1 - steal0) / (total1 - total0) if total1 > total0 else 0.0
+    bench = {
+        "command": f"coopsteer drive --headless --device virtual --duration {args.duration:g} --out {out}",
+        "ticks": timing["count"] + 1,
+        "rate_hz": 1e3 / timing["period_mean_ms"],
+        "period_mean_ms": timing["period_mean_ms"],
+        "period_p50_ms": timing["period_p50_ms"],
+        "period_p99_ms": timing["period_p99_ms"],
+        "period_max_ms": timing["period_max_ms"],
+        "period_error_p99_ms": timing["period_error_p99_ms"],
+        "overruns_past_2ms": timing["overruns"],
+        "late_p99_ms": drive_timing["late_p99_ms"],
+        "late_max_ms": drive_timing["late_max_ms"],
+        "cpu_share_haptic_thread": timing["cpu_share_loop"],
+        "cpu_share_process": (cpu1 - cpu0) / (wall1 - wall0),
+        "sched_fifo": drive_timing.get("granted_sched_fifo"),
+        "pinned_cpu": drive_timing.get("granted_cpu"),
+        "cpus": n_cpus,
+        "steal_share_during_run": steal_share,
+        "load_average_before": load0[0],
+        "load_average_after": os.getloadavg()[0],
+    }
+    checks = {
+        "1 kHz held (mean period 1 ms +- 0.1 %)": abs(timing["period_mean_ms"] - 1.0) <= 1e-3,
+        f"p99 period error <= {TARGET_P99_ERROR_MS} ms": timing["period_error_p99_ms"] <= TARGET_P99_ERROR_MS,
+        f"no period past {TARGET_OVERRUN_MS:g} ms": timing["overruns"] == 0,
+    }
+    bench["checks"] = checks
+    (out / "bench.json").write_text(json.dumps(bench, indent=1))
+    width = max(len(k) for k in bench)
+    for key, value in bench.items():
+        if key != "checks":
+            print(f"{key:<{width}}  {value:.4f}" if isinstance(value, float) else f"{key:<{width}}  {value}")
+    for name, ok in checks.items():
+        print(f"{'PASS' if ok else 'FAIL'}  {name}")
+    print(f"-> {out / 'bench.json'}")
+    return 0 if all(checks.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,32 +1,24 @@
-"""Operational layer: a preview steering model with delay and satisficing lane wander.
+"""Operational layer: anticipatory and compensatory steering, lane wander, satisficing.
 
-A two-channel model in the spirit of the two-point and LAMIH models: an anticipatory
-(feed-forward) channel steers the curvature of the driver's own planned path, and a
-compensatory channel is Kondo's (1958) first-order preview model, as Eq. 11 of the paper
-uses for the assist — the driver aims at a point ``t_p`` ahead and commands the angle that
-puts the vehicle there on a circular arc:
+Two channels, in the spirit of the two-point model (Salvucci & Gray 2004) and the LAMIH model
+(Saleh, Mars & Sentouh): an anticipatory (feed-forward) channel steers the curvature of the
+driver's own planned path, and a compensatory channel is Kondo's (1958) first-order preview
+law, as Eq. 11 of the paper uses for the assist — aim at a point ``t_p`` ahead and command the
+angle that puts the vehicle there on a circular arc:
 
-    theta_cmd = G_s (L + K_us V^2) [ f a_ref(t + lead) / V^2  +  g * 2 (e_prev + I) / (V t_p)^2 ],
-    e_prev = S((y_ref + v_ref t_p + wander) - (y + ydot t_p)),   dI/dt = S(y_ref + wander - y) / T_i,
+    theta_cmd = G_s (L + K_us V^2) [ f a_ref(t + lead) / V^2  +  g 2 (e_prev + I) / (V t_p)^2 ],
+    e_prev = S((y_aim + v_ref t_p) - (y + ydot t_p)),    dI/dt = S(y_aim - y) / T_i.
 
-with ``S`` the satisficing dead zone below, ``T_i`` the participant's ``integral_s`` (the
-integral term lets a person overcome a persistent opposing torque, as the k_I term of
-Salvucci & Gray's two-point model does), the plan ``y_ref`` taken at t - delay so that it
-lines up with what the driver perceives,
-
-with ``lead`` = delay + activation (the driver anticipates its own lags), and the vehicle's
-position and lateral velocity perceived with a delay ``delay_s`` (about 0.2 s, Salvucci & Gray
-2004; Saleh, Mars &
-Sentouh's LAMIH model uses comparable values). The aim ``y_aim`` is the driver's reference
-plus a slowly wandering offset: a second-order Gauss-Markov process (an Ornstein-Uhlenbeck
-process passed through a first-order lag of the same time constant ``wander_tau_s``, so the
-path is smooth) of standard deviation ``wander_m``, the satisficing tolerance within which a
-person does not bother to correct (Boer 1999, "satisficing" lane keeping); the compensatory
-channel also ignores most of an error within the participant's ``tolerance_m`` (a soft dead
-zone, :func:`satisficed`), so within that band the assist, not the driver, centres the car.
-In an active lane change the band closes (scaled by 1 - the co-contraction level of the
-neuromuscular layer): the driver then follows the planned path closely. The operational
-layer runs at the driver's update rate (100 Hz); the neuromuscular layer at the step rate.
+``lead`` = delay + activation (the driver anticipates its own lags); ``y`` and ``ydot`` are
+perceived with a delay ``delay_s`` (about 0.2 s) and the plan is taken at t - delay so that it
+lines up with them; ``T_i`` is ``integral_s`` (the k_I term of the two-point model: it lets a
+person overcome a persistent opposing torque). The aim is the plan plus lane wander, a
+second-order Gauss-Markov offset (an Ornstein-Uhlenbeck process through a lag of the same time
+constant ``wander_tau_s``, so the path is smooth) of standard deviation ``wander_m``. ``S`` is
+the satisficing dead zone (Boer 1999; Summala 2007, :func:`satisficed`) of half-width
+``tolerance_m``: within it the assist, not the driver, centres the car; in an active lane change
+the band closes (scaled by 1 - the co-contraction level of the neuromuscular layer). This layer
+runs at the driver's update rate (100 Hz); the neuromuscular layer at the step rate.
 """
 
 import math

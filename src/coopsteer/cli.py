@@ -109,6 +109,8 @@ def study(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    workers: Annotated[int, typer.Option(help="local worker processes (dask.distributed)")] = 1,
+    scheduler: Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")] = None,
     config: ConfigOpt = None,
 ):
     """Run the virtual user study and write its folder: logs, metrics, Table 2, figures, report."""
@@ -117,11 +119,13 @@ def study(
 
     if participants < 1:
         raise UserError(f"--participants {participants} must be 1 or more")
+    if workers < 1:
+        raise UserError(f"--workers {workers} must be 1 or more")
     names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
     if not names:
         raise UserError("--scenarios is empty; give e.g. A,B")
     plan = StudyPlan(settings_from(config), names, participants, seed)
-    summary = run_study(out, plan)
+    summary = run_study(out, plan, workers=workers, scheduler=scheduler)
     report = build_outputs(out)
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
@@ -156,6 +160,28 @@ def metrics(
     else:
         table.to_csv(out, index=False)
         typer.echo(f"wrote {out}")
+
+
+@app.command()
+@reports_errors
+def sweep(
+    set_: Annotated[str, typer.Option("--set", help="table.field=v1,v2,... (or driver.<parameter>=...)")],
+    out: Annotated[Path, typer.Option(help="folder for one study per value and sweep.csv")] = Path("sweep"),
+    participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
+    seed: Annotated[int, typer.Option(help="the one seed of every study in the sweep")] = 2015,
+    scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    workers: Annotated[int, typer.Option(help="local worker processes (dask.distributed)")] = 1,
+    config: ConfigOpt = None,
+):
+    """Repeat the study over values of one setting; see the effect on the paper's metrics."""
+    from coopsteer.study.sweep import parse_assignment, run_sweep
+
+    if participants < 1 or workers < 1:
+        raise UserError("--participants and --workers must be 1 or more")
+    key, values = parse_assignment(set_)
+    names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
+    table = run_sweep(out, settings_from(config), key, values, names, participants, seed, workers)
+    typer.echo(f"{len(values)} studies, {len(table)} rows -> {(out / 'sweep.csv').resolve()}")
 
 
 CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")

@@ -96,8 +96,15 @@ def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], 
     return result.save(out / "logs" / spec.log_name)
 
 
-def run_study(out: str | Path, plan: StudyPlan, progress: bool = True) -> dict:
-    """Run every trial not yet in ``out``; write the manifest; return a summary."""
+def run_study(
+    out: str | Path, plan: StudyPlan, progress: bool = True, workers: int = 1, scheduler: str | None = None
+) -> dict:
+    """Run every trial not yet in ``out``; write the manifest; return a summary.
+
+    ``workers > 1`` runs trials in that many local processes, and ``scheduler`` (an address
+    such as ``tcp://host:8786``) on an existing dask.distributed cluster; either way each
+    trial writes its own log atomically, so the result is the same as a serial run.
+    """
     out = Path(out)
     manifest = prepare_folder(out, plan)
     participants = plan.participants()
@@ -108,8 +115,34 @@ def run_study(out: str | Path, plan: StudyPlan, progress: bool = True) -> dict:
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, disable=not progress, transient=True) as bar:
         task = bar.add_task("simulating trials", total=len(specs), completed=len(specs) - len(todo))
-        for spec in todo:
-            bar.update(task, description=f"{spec.scenario} {spec.participant} {spec.condition}")
-            run_spec(plan, spec, participants, out)
-            bar.advance(task)
+        if workers > 1 or scheduler:
+            _run_distributed(plan, todo, participants, out, workers, scheduler, lambda: bar.advance(task))
+        else:
+            for spec in todo:
+                bar.update(task, description=f"{spec.scenario} {spec.participant} {spec.condition}")
+                run_spec(plan, spec, participants, out)
+                bar.advance(task)
     return {"trials": len(specs), "simulated": len(todo), "skipped": len(specs) - len(todo)}
+
+
+def _run_distributed(plan, todo, participants, out, workers, scheduler, advance) -> None:
+    """Submit the trials to a dask.distributed cluster (local processes unless ``scheduler``)."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    if scheduler:
+        client = Client(scheduler)
+        cluster = None
+    else:
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+        )
+        client = Client(cluster)
+    try:
+        futures = [client.submit(run_spec, plan, spec, participants, out, pure=False) for spec in todo]
+        for future in as_completed(futures):
+            future.result()
+            advance()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,139 @@
+"""Sweeps: the study repeated over values of one setting, and the effect on the paper's metrics.
+
+``coopsteer sweep --set estimator.window_s=0.25,0.5,1,2 --out DIR`` runs one study folder per
+value (``DIR/estimator.window_s=0.5/`` ...), each complete and resumable, and writes
+``DIR/sweep.csv`` (Table 2 rows with the swept value, plus the share of gain-tuned lane changes
+that the target switch followed) and one figure per paper metric against the value.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from coopsteer.analysis import PAPER_METRICS  # noqa: E402
+from coopsteer.config import ConfigError, Settings  # noqa: E402
+from coopsteer.study.calibrate import current_value, with_values  # noqa: E402
+from coopsteer.study.conduct import StudyPlan, run_study  # noqa: E402
+from coopsteer.study.figures import CONDITION_COLORS, CONDITION_LABELS  # noqa: E402
+from coopsteer.study.report import build_outputs  # noqa: E402
+
+
+def parse_assignment(text: str) -> tuple[str, list]:
+    """``"table.field=v1,v2"`` -> (``"table.field"``, [v1, v2]) with numbers as floats."""
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r} needs the form table.field=value1,value2,...")
+    key, raw = text.split("=", 1)
+    values = []
+    for item in raw.split(","):
+        item = item.strip()
+        try:
+            values.append(float(item))
+        except ValueError:
+            values.append(item)
+    if not values or values == [""]:
+        raise ConfigError(f"--set {text!r} has no values")
+    return key.strip(), values
+
+
+def _with(settings: Settings, key: str, value) -> Settings:
+    try:
+        current_value(settings, key) if not isinstance(value, str) else None
+    except AttributeError:
+        raise ConfigError(f"--set: '{key}' is not a setting (use table.field or driver.<name>)") from None
+    if isinstance(value, str):
+        table, field = key.split(".", 1)
+        data = settings.model_dump()
+        if table not in data or field not in data[table]:
+            raise ConfigError(f"--set: '{key}' is not a setting (use table.field)")
+        data[table][field] = value
+        from coopsteer.config import settings_from_dict
+
+        return settings_from_dict(data)
+    return with_values(settings, {key: value})
+
+
+def run_sweep(
+    out: str | Path,
+    base: Settings,
+    key: str,
+    values: list,
+    scenarios: tuple[str, ...],
+    participants: int,
+    seed: int,
+    workers: int = 1,
+) -> pd.DataFrame:
+    """One study per value; returns (and writes) the combined table."""
+    out = Path(out)
+    plans = [(v, StudyPlan(_with(base, key, v), scenarios, participants, seed)) for v in values]
+    rows = []
+    for value, plan in plans:
+        folder = out / f"{key}={value:g}" if isinstance(value, float) else out / f"{key}={value}"
+        run_study(folder, plan, workers=workers)
+        build_outputs(folder)
+        table = pd.concat([pd.read_csv(folder / "table2.csv"), switch_rows(folder)], ignore_index=True)
+        table.insert(0, key, value)
+        rows.append(table)
+    combined = pd.concat(rows, ignore_index=True)
+    combined.to_csv(out / "sweep.csv", index=False)
+    plot_sweep(combined, key, out)
+    return combined
+
+
+def switch_rows(folder: Path) -> pd.DataFrame:
+    """Share of the driver's lane changes that the gain-tuned target switch followed, per scenario."""
+    from coopsteer.sim.log import read_parquet
+    from coopsteer.study.calibrate import followed_share
+
+    shares: dict[str, list[float]] = {}
+    for path in sorted((folder / "logs").glob("*-gain_tuned.parquet")):
+        frame, meta = read_parquet(path)
+        shares.setdefault(meta["scenario"], []).append(followed_share(frame, meta["lane_changes"]))
+    rows = [
+        {
+            "scenario": scen,
+            "condition": "gain_tuned",
+            "metric": "switch_followed",
+            "unit": "-",
+            "mean": pd.Series(v).mean(),
+            "sd": pd.Series(v).std(ddof=1),
+            "n": len(v),
+        }
+        for scen, v in shares.items()
+    ]
+    return pd.DataFrame(rows)
+
+
+def plot_sweep(table: pd.DataFrame, key: str, out: Path) -> None:
+    """One figure per paper metric: mean +- SD against the swept value, a line per condition."""
+    numeric = pd.api.types.is_numeric_dtype(table[key])
+    for metric in PAPER_METRICS:
+        rows = table[table["metric"] == metric]
+        scenarios = sorted(rows["scenario"].unique())
+        fig, axes = plt.subplots(1, len(scenarios), figsize=(4.5 * len(scenarios), 3.4), squeeze=False)
+        for ax, scen in zip(axes[0], scenarios, strict=True):
+            for cond, label in CONDITION_LABELS.items():
+                r = rows[(rows["scenario"] == scen) & (rows["condition"] == cond)]
+                x = r[key] if numeric else range(len(r))
+                ax.errorbar(
+                    x,
+                    r["mean"],
+                    yerr=r["sd"],
+                    marker="o",
+                    capsize=3,
+                    label=label,
+                    color=CONDITION_COLORS[cond],
+                )
+            ax.set_title(f"Scenario {scen}")
+            ax.set_xlabel(key)
+            ax.grid(alpha=0.3)
+        axes[0][0].set_ylabel(f"{metric} [{rows['unit'].iloc[0]}]")
+        axes[0][0].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / f"sweep_{metric}.png", dpi=110)
+        plt.close(fig)

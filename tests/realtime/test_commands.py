@@ -67,7 +67,7 @@ def test_bad_input_is_one_line_and_exit_code_2(cli, tmp_path, args, words):
     result = cli("drive", "--headless", "--device", "virtual", "--out", out, *args)
     assert result.exit_code == 2
     err = result.stderr.strip()
-    assert err.startswith("error: ") and words in err and "\n" not in err
+    assert err.startswith("coopsteer: ") and words in err and "\n" not in err
     assert "Traceback" not in result.output
     assert not out.exists()  # nothing written
 

@@ -30,7 +30,7 @@ wheel_app = typer.Typer(
 
 
 def _fail(message: str, code: int = 2):
-    typer.echo(f"error: {message}", err=True)
+    typer.echo(f"coopsteer: {message}", err=True)
     raise typer.Exit(code)
 
 

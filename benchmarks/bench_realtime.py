@@ -57,9 +57,26 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()
     cpu0, wall0 = time.process_time(), time.perf_counter()
     try:
-        drive(participant=None, scenario="A", device="virtual", out=out, config=None, rig=None, seed=2015,
-              condition="gain_tuned", duration=args.duration, headless=True, overlay=None, fullscreen=False,
-              resume=False, max_torque=None, max_rate=None, wheel=None, can_interface=None, can_channel=None)
+        drive(
+            participant=None,
+            scenario="A",
+            device="virtual",
+            out=out,
+            config=None,
+            rig=None,
+            seed=2015,
+            condition="gain_tuned",
+            duration=args.duration,
+            headless=True,
+            overlay=None,
+            fullscreen=False,
+            resume=False,
+            max_torque=None,
+            max_rate=None,
+            wheel=None,
+            can_interface=None,
+            can_channel=None,
+        )
     except typer.Exit as exc:
         if exc.exit_code:
             print(f"the drive stopped with exit code {exc.exit_code}; see {out}", file=sys.stderr)

@@ -114,6 +114,7 @@ _INT_STATE = (
     "mode",
     "drv_lane",
     "tick",
+    "next_tick",
     "delay_pos",
     "collision",
     "n_collisions",

@@ -68,11 +68,13 @@ def simulate(state, params, traffic, rings, delay, noise, sensor, log):
     n = 0
     write_row(log, n, s)
     n += 1
+    next_row = s.k + p.log_every
     while s.done == 0 and s.k < p.max_steps:
         step(s, p, traffic, rings, delay, noise, sensor)
-        if s.k % p.log_every == 0 and n < log.shape[0]:
+        if s.k == next_row and n < log.shape[0]:
             write_row(log, n, s)
             n += 1
+            next_row += p.log_every
     return n
 
 

@@ -238,7 +238,8 @@ def integrate_vehicle_state(s, p):
 @jit
 def step(s, p, traffic, rings, delay, noise, sensor):
     """Advance the closed loop by one step ``p.dt`` (Fig. 1 of the paper)."""
-    if s.k % p.driver_every == 0:
+    if s.k == s.next_tick:  # the driver's update rate, without an integer division per step
+        s.next_tick += p.driver_every
         perceive_traffic(s, p, traffic)
         if p.hand_source == VIRTUAL:
             driver_decide(s, p, delay, noise)

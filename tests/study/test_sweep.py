@@ -1,0 +1,37 @@
+"""Sweeps over one setting."""
+
+import pandas as pd
+import pytest
+
+from coopsteer.config import ConfigError, Settings
+from coopsteer.study.sweep import parse_assignment, run_sweep
+
+
+def test_parse_assignment():
+    assert parse_assignment("estimator.window_s=0.25, 1") == ("estimator.window_s", [0.25, 1.0])
+    assert parse_assignment("assist.gain_form=smooth,paper-literal")[1] == ["smooth", "paper-literal"]
+    with pytest.raises(ConfigError, match="table.field=value"):
+        parse_assignment("estimator.window_s")
+
+
+def test_bad_key_or_value_is_refused_before_anything_runs(tmp_path):
+    with pytest.raises(ConfigError, match="not a setting"):
+        run_sweep(tmp_path / "a", Settings(), "estimator.windw", [0.5], ("A",), 1, 1)
+    with pytest.raises(ConfigError, match="window_s"):
+        run_sweep(tmp_path / "b", Settings(), "estimator.window_s", [0.5, -1.0], ("A",), 1, 1)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_sweep_writes_one_study_per_value_and_the_combined_table(tmp_path):
+    table = run_sweep(tmp_path, Settings(), "assist.k0_nm_per_m", [0.0, 0.5], ("A",), 1, 3)
+    assert (tmp_path / "assist.k0_nm_per_m=0" / "report.html").is_file()
+    assert (tmp_path / "sweep_rms_e.png").is_file()
+    saved = pd.read_csv(tmp_path / "sweep.csv")
+    assert len(saved) == len(table)
+    rms = saved[(saved["metric"] == "rms_e") & (saved["condition"] == "gain_tuned")].set_index(
+        "assist.k0_nm_per_m")["mean"]
+    # with K0 = 0 the gain-tuned assist applies no torque: lane keeping is as without assist
+    none = saved[(saved["metric"] == "rms_e") & (saved["condition"] == "none")].set_index(
+        "assist.k0_nm_per_m")["mean"]
+    assert rms[0.5] < rms[0.0]
+    assert rms[0.0] == pytest.approx(none[0.0], rel=0.35)

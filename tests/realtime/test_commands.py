@@ -151,3 +151,24 @@ def test_calibrate_refuses_bad_values(cli, tmp_path):
     assert result.exit_code == 2 and "--amplitude 9.0 is out of range" in result.stderr
     result = cli("wheel", "calibrate", "--device", "can")
     assert result.exit_code == 2 and "cannot calibrate device 'can'" in result.stderr
+
+
+def test_the_axis_sign_is_fixed_from_a_left_turn(rig):
+    import math
+
+    from coopsteer.realtime.calibrate import CalibrationError, fix_axis_sign, simulated_wheel
+
+    reversed_rig = rig.model_copy(update={"sdl": rig.sdl.model_copy(update={"axis_sign": 1})})
+    wheel = simulated_wheel(reversed_rig)
+    wheel.open()
+    try:
+        with pytest.raises(CalibrationError, match="hardly turned"):
+            fix_axis_sign(wheel)
+        wheel.physics.theta = math.radians(90)  # the person holds it a quarter turn to the left
+        wheel.haptic.publish()
+        assert wheel.read_angle() < 0  # this axis reads left as negative
+        assert fix_axis_sign(wheel) is True
+        assert wheel.read_angle() == pytest.approx(math.radians(90), abs=1e-3)
+        assert fix_axis_sign(wheel) is False
+    finally:
+        wheel.close()

@@ -63,6 +63,23 @@ def run_calibration(
     return ident, {"t": t, "theta": theta, "tau": tau}
 
 
+def fix_axis_sign(wheel: SdlWheel, min_turn_rad: float = math.radians(20)) -> bool:
+    """With the wheel held turned to the left, make its angle positive (ISO 8855); True if flipped.
+
+    Changes ``wheel.cfg.axis_sign`` when the axis reads the left turn as negative.
+    """
+    left = wheel.read_angle()
+    if abs(left) < min_turn_rad:
+        raise CalibrationError(
+            f"the wheel reads {math.degrees(left):.0f} deg, hardly turned; check sdl.axis (the wheel's axis) "
+            "and run it again"
+        )
+    if left > 0:
+        return False
+    wheel.cfg = wheel.cfg.model_copy(update={"axis_sign": -wheel.cfg.axis_sign})
+    return True
+
+
 def calibrated_rig(base: RigConfig, ident: WheelIdentification, dt: float) -> RigConfig:
     """``base`` with its ``[sdl]`` table set from the identification."""
     data = base.model_dump()
@@ -132,8 +149,8 @@ def simulated_wheel(
     )
     cfg = rig.sdl.model_copy(update={"index": index, "name": ""})
 
-    def factory(js, name):
-        return SimulatedHaptic(physics, js, cfg.axis, cfg.full_scale_nm, cfg.ffb_sign, cfg.axis_sign)
+    def factory(js, name):  # the simulated hardware: SDL's convention (left negative), force along +level
+        return SimulatedHaptic(physics, js, cfg.axis, cfg.full_scale_nm, ffb_sign=1, axis_sign=-1)
 
     return _VirtualSdlWheel(cfg, dt, factory, instance, physics)
 

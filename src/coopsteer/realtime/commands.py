@@ -199,6 +199,7 @@ def calibrate(
         CalibrationError,
         calibrated_rig,
         describe,
+        fix_axis_sign,
         run_calibration,
         simulated_wheel,
         write_rig,
@@ -225,13 +226,25 @@ def calibrate(
     else:
         w = make_device("sdl", base, dt)
     w.open()
+    axis_flipped = False
     try:
         if device == "sdl" and not yes:
-            typer.echo(
-                f"Calibrating '{w.joystick_name}': take your hands off the wheel; it will turn by itself "
-                f"for {duration:g} s."
+            typer.prompt(
+                f"Calibrating '{w.joystick_name}'. Turn the wheel about a quarter turn to the LEFT, hold it "
+                "there and press Enter",
+                default="",
+                show_default=False,
             )
-            typer.prompt("Press Enter to start (Ctrl-C cancels)", default="", show_default=False)
+            try:
+                axis_flipped = fix_axis_sign(w)
+            except CalibrationError as exc:
+                _fail(str(exc), 1)
+            typer.prompt(
+                f"Now centre the wheel and take your hands off it; it will turn by itself for {duration:g} "
+                "s. Press Enter to start (Ctrl-C cancels)",
+                default="",
+                show_default=False,
+            )
         try:
             ident, _ = run_calibration(
                 w, duration, amplitude, max_torque_nm=max_torque, dt=dt, realtime=device == "sdl"
@@ -240,6 +253,8 @@ def calibrate(
             _fail(f"calibration stopped, zero torque commanded: {exc}", 1)
     finally:
         w.close()
+    if axis_flipped:
+        base = with_updates(base, sdl={"axis_sign": -base.sdl.axis_sign})
     result = calibrated_rig(base, ident, dt)
     write_rig(out, result, describe(ident, dt))
     typer.echo("; ".join(describe(ident, dt)[1:]) + f" -> {out}")

@@ -152,6 +152,7 @@ class HapticLoop:
         )
         width, side, n_lanes = self.lane_width, self.side, self.n_lanes
         lane = lane_of(float(s["y"]), width, side, n_lanes)
+        virtual = device.hand_source == VIRTUAL
         allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
         self.granted = tune_thread(
             self.cfg.realtime_priority, self.cfg.priority, self.cfg.cpu if self.cfg.pin_cpu else None
@@ -188,7 +189,9 @@ class HapticLoop:
                     if now_lane != lane:
                         self.lane_changes += 1
                         lane = now_lane
-                if stop_on_done and s["done"]:
+                # a person is done once back in the travel lane (the step's own test is the virtual
+                # driver's lane, which a person does not have)
+                if stop_on_done and s["done"] and (virtual or lane == 0):
                     self.request_stop(DONE)
                 elif k >= max_steps:
                     self.request_stop(DURATION)

@@ -39,7 +39,7 @@ from coopsteer.realtime.config import RigConfig
 from coopsteer.realtime.devices.base import Device
 from coopsteer.realtime.logger import STREAM_SUFFIX, recover
 from coopsteer.realtime.loop import NEXT, DriveResult, run_drive
-from coopsteer.realtime.safety import STOP_KEY, WINDOW_CLOSED, Fault
+from coopsteer.realtime.safety import INTERRUPTED, STOP_KEY, WINDOW_CLOSED, Fault
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.params import VIRTUAL
@@ -361,6 +361,9 @@ class Session:
                 )
             else:
                 self._protocol(proto, name, pid, stamp)
+        except KeyboardInterrupt:
+            self._save_manifest("stopped")
+            raise SessionStopped(Fault(INTERRUPTED, "interrupted (Ctrl-C) between drives")) from None
         except SessionStopped:
             self._save_manifest("stopped")
             raise

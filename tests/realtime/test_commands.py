@@ -172,3 +172,14 @@ def test_the_axis_sign_is_fixed_from_a_left_turn(rig):
         assert fix_axis_sign(wheel) is False
     finally:
         wheel.close()
+
+
+def test_calibration_flips_a_reversed_force_sign(cli, tmp_path):
+    base = tmp_path / "base.toml"
+    base.write_text("[sdl]\nffb_sign = -1\nfull_scale_nm = 2.5\n")
+    out = tmp_path / "rig.toml"
+    result = cli("wheel", "calibrate", "--device", "simulated", "--duration", 3, "--rig", base, "--out", out)
+    assert result.exit_code == 0, result.output
+    rig = load_rig(out)
+    assert rig.sdl.ffb_sign == 1 and rig.sdl.full_scale_nm == 2.5
+    assert rig.sdl.inertia_kgm2 == pytest.approx(0.045, rel=0.05)

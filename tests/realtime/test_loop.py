@@ -52,3 +52,27 @@ def test_the_loop_computes_and_limits_the_motor_command(tmp_path, make_trial):
     assert np.abs(np.diff(cmd)).max() <= 5.0 * 1e-3 + 1e-12
     assert result.meta["safety"]["limited_steps"] > 0
     assert dev.commands[-1] == 0.0
+
+
+def test_a_person_is_done_only_back_in_the_travel_lane(tmp_path, rig, make_trial):
+    from coopsteer.realtime.config import KeyboardConfig
+    from coopsteer.realtime.devices.keyboard import KeyboardDevice
+    from coopsteer.sim.params import HAND_TORQUE
+
+    def empty_road_drive(y, name):
+        trial = make_trial(HAND_TORQUE, duration_s=0.8, condition="none")
+        trial.traffic = trial.traffic[:0]
+        trial.params[0]["settle_s"] = 0.3
+        trial.state[0]["y"] = y
+        return run_drive(
+            trial,
+            KeyboardDevice(KeyboardConfig(), 1e-3),
+            rig,
+            tmp_path / f"{name}.arrows",
+            tmp_path / f"{name}.parquet",
+        )
+
+    home = empty_road_drive(0.0, "home")
+    assert home.end_reason == "done" and home.completed
+    away = empty_road_drive(-3.0, "away")  # still in the overtaking lane
+    assert away.end_reason == DURATION and not away.completed

@@ -36,14 +36,24 @@ def run_calibration(
     dt: float = 1e-3,
     realtime: bool = True,
 ) -> tuple[WheelIdentification, dict]:
-    """Excite ``wheel`` (opened) with the chirp, record, identify; the motor is zero afterwards."""
+    """Find the force sign, excite ``wheel`` (opened) with the chirp, record, identify.
+
+    The motor is zero afterwards. ``wheel.cfg.ffb_sign`` is corrected first if a positive
+    command turns the wheel to the right (the centring spring would otherwise push it away).
+    """
+    clock = PeriodicClock(dt)
+    clock.start()
+    try:
+        fix_force_sign(wheel, min(amplitude_nm, max_torque_nm), dt, clock if realtime else None)
+    finally:
+        wheel.zero()
+    wheel.arm()
     n = int(round(duration_s / dt))
     t = np.arange(n) * dt
     chirp = chirp_torque(t, amplitude_nm, duration_s=duration_s)
     limit = 0.8 * 0.5 * math.radians(wheel.cfg.range_deg)
     theta = np.empty(n)
     tau = np.empty(n)
-    clock = PeriodicClock(dt)
     clock.start()
     try:
         for k in range(n):
@@ -63,6 +73,36 @@ def run_calibration(
     return ident, {"t": t, "theta": theta, "tau": tau}
 
 
+def fix_force_sign(
+    wheel: SdlWheel,
+    torque_nm: float,
+    dt: float = 1e-3,
+    clock: PeriodicClock | None = None,
+    pulse_s: float = 0.08,
+) -> bool:
+    """Push the wheel (hands off) briefly with +``torque_nm``, then back; make a positive command
+    turn it left (positive angle) by flipping ``wheel.cfg.ffb_sign`` if needed. True if flipped."""
+    start = wheel.read_angle()
+    n = max(2, int(round(pulse_s / dt)))
+    moved = 0.0
+    for sign in (1.0, -1.0):
+        for _ in range(n):
+            if clock is not None:
+                clock.wait()
+            wheel.play_raw(sign * torque_nm)
+        if sign > 0:
+            moved = wheel.read_angle() - start
+    wheel.play_raw(0.0)
+    if abs(moved) < 2 * wheel.quantum:
+        raise CalibrationError(
+            "the wheel did not move under torque; is its force feedback on (and the wheel free)?"
+        )
+    if moved > 0:
+        return False
+    wheel.cfg = wheel.cfg.model_copy(update={"ffb_sign": -wheel.cfg.ffb_sign})
+    return True
+
+
 def fix_axis_sign(wheel: SdlWheel, min_turn_rad: float = math.radians(20)) -> bool:
     """With the wheel held turned to the left, make its angle positive (ISO 8855); True if flipped.
 
@@ -80,10 +120,15 @@ def fix_axis_sign(wheel: SdlWheel, min_turn_rad: float = math.radians(20)) -> bo
     return True
 
 
-def calibrated_rig(base: RigConfig, ident: WheelIdentification, dt: float) -> RigConfig:
-    """``base`` with its ``[sdl]`` table set from the identification."""
+def calibrated_rig(base: RigConfig, ident: WheelIdentification, dt: float, signs=None) -> RigConfig:
+    """``base`` with its ``[sdl]`` table set from the identification.
+
+    ``signs`` is the calibrated wheel's ``[sdl]`` settings, whose axis and force signs were found.
+    """
     data = base.model_dump()
     sdl = data["sdl"]
+    if signs is not None:
+        sdl.update(axis_sign=signs.axis_sign, ffb_sign=signs.ffb_sign)
     sdl.update(
         inertia_kgm2=round(ident.inertia_kgm2, 6),
         damping_nms_per_rad=round(ident.damping_nms_per_rad, 6),

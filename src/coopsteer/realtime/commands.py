@@ -226,7 +226,6 @@ def calibrate(
     else:
         w = make_device("sdl", base, dt)
     w.open()
-    axis_flipped = False
     try:
         if device == "sdl" and not yes:
             typer.prompt(
@@ -236,7 +235,7 @@ def calibrate(
                 show_default=False,
             )
             try:
-                axis_flipped = fix_axis_sign(w)
+                fix_axis_sign(w)
             except CalibrationError as exc:
                 _fail(str(exc), 1)
             typer.prompt(
@@ -253,9 +252,7 @@ def calibrate(
             _fail(f"calibration stopped, zero torque commanded: {exc}", 1)
     finally:
         w.close()
-    if axis_flipped:
-        base = with_updates(base, sdl={"axis_sign": -base.sdl.axis_sign})
-    result = calibrated_rig(base, ident, dt)
+    result = calibrated_rig(base, ident, dt, signs=w.cfg)
     write_rig(out, result, describe(ident, dt))
     typer.echo("; ".join(describe(ident, dt)[1:]) + f" -> {out}")
     if ident.r_squared < 0.9:

@@ -97,6 +97,7 @@ class HapticLoop:
         self.heartbeat = math.inf
         self.steps = 0
         self.lane_changes = 0
+        self.lane = 0
         self.granted: dict = {}
         self.cpu_s = 0.0
         self.wall_s = 0.0
@@ -151,7 +152,7 @@ class HapticLoop:
             self.stop_on_done,
         )
         width, side, n_lanes = self.lane_width, self.side, self.n_lanes
-        lane = lane_of(float(s["y"]), width, side, n_lanes)
+        lane = self.lane = lane_of(float(s["y"]), width, side, n_lanes)
         virtual = device.hand_source == VIRTUAL
         allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
         self.granted = tune_thread(
@@ -188,7 +189,7 @@ class HapticLoop:
                     now_lane = lane_of(s["y"], width, side, n_lanes)
                     if now_lane != lane:
                         self.lane_changes += 1
-                        lane = now_lane
+                        lane = self.lane = now_lane
                 # a person is done once back in the travel lane (the step's own test is the virtual
                 # driver's lane, which a person does not have)
                 if stop_on_done and s["done"] and (virtual or lane == 0):
@@ -395,7 +396,7 @@ def run_drive(
     fault = loop.fault
     end_reason = fault.kind if fault is not None else (loop.end_reason or DURATION)
     update = {
-        "completed": bool(s["done"]),
+        "completed": bool(s["done"]) and (device.hand_source == VIRTUAL or loop.lane == 0),
         "duration_s": float(s["t"]),
         "steps": int(s["k"]),
         "collisions": int(s["n_collisions"]),

@@ -78,9 +78,10 @@ def main(argv: list[str] | None = None) -> int:
             can_channel=None,
         )
     except typer.Exit as exc:
-        if exc.exit_code:
-            print(f"the drive stopped with exit code {exc.exit_code}; see {out}", file=sys.stderr)
+        if exc.exit_code != 1 or not (out / "timing.json").exists():
+            print(f"the drive did not run (exit code {exc.exit_code}); see {out}", file=sys.stderr)
             return exc.exit_code
+        print("the drive stopped early on a fault; its timing up to the fault follows", file=sys.stderr)
     cpu1, wall1 = time.process_time(), time.perf_counter()
     total1, steal1 = cpu_times()
     timing = json.loads((out / "timing.json").read_text())
@@ -89,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     steal_share = (steal1 - steal0) / (total1 - total0) if total1 > total0 else 0.0
     bench = {
         "command": f"coopsteer drive --headless --device virtual --duration {args.duration:g} --out {out}",
+        "ended": drive_timing.get("end_reason"),
         "ticks": timing["count"] + 1,
         "rate_hz": 1e3 / timing["period_mean_ms"],
         "period_mean_ms": timing["period_mean_ms"],
@@ -109,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
         "load_average_after": os.getloadavg()[0],
     }
     checks = {
+        "ran to the end without a fault": drive_timing.get("end_reason") == "duration",
         "1 kHz held (mean period 1 ms +- 0.1 %)": abs(timing["period_mean_ms"] - 1.0) <= 1e-3,
         f"p99 period error <= {TARGET_P99_ERROR_MS} ms": timing["period_error_p99_ms"] <= TARGET_P99_ERROR_MS,
         f"no period past {TARGET_OVERRUN_MS:g} ms": timing["overruns"] == 0,

@@ -98,3 +98,25 @@ def test_a_clean_drive_ends_with_zero_torque(tmp_path, rig, make_trial, faulty):
     result = drive(tmp_path, make_trial, dev, rig, duration_s=0.5)
     assert result.fault is None and result.path.name == "ok.parquet"
     assert dev.commands[-1] == 0.0 and len(read_parquet(result.path)[0]) == 51
+
+
+def test_a_failing_log_writer_stops_the_drive(tmp_path, rig, make_trial, faulty, monkeypatch):
+    from coopsteer.realtime import logger as logger_module
+    from coopsteer.realtime.safety import WRITER
+
+    real = logger_module.StreamLogger._batch
+    calls = {"n": 0}
+
+    def fails_after_the_warm_up(self, chunk, n):
+        calls["n"] += 1
+        if calls["n"] > 2:  # the warm-up and the first half second are written
+            raise OSError("disk full")
+        return real(self, chunk, n)
+
+    monkeypatch.setattr(logger_module.StreamLogger, "_batch", fails_after_the_warm_up)
+    dev = faulty(action=None)
+    result = drive(tmp_path, make_trial, dev, rig, duration_s=2.0)
+    assert result.fault.kind == WRITER and "disk full" in result.fault.message
+    assert dev.commands[-1] == 0.0
+    log, meta = read_parquet(result.path)
+    assert len(log) == 50 and meta["fault"]["kind"] == WRITER  # the half second that reached the disk

@@ -32,20 +32,64 @@ TARGET_P99_ERROR_MS = 0.1
 TARGET_OVERRUN_MS = 2.0
 
 
-def cpu_times() -> tuple[float, float]:
-    """(total, steal) jiffies of all CPUs from /proc/stat (Linux), else zeros."""
+def cpu_times(cpu: int | None = None) -> tuple[float, float]:
+    """(total, steal) jiffies of all CPUs, or of CPU ``cpu``, from /proc/stat (Linux), else zeros."""
+    name = "cpu" if cpu is None else f"cpu{cpu}"
     try:
-        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+        lines = Path("/proc/stat").read_text().splitlines()
     except OSError:
         return 0.0, 0.0
-    values = [float(v) for v in fields]
-    return sum(values), values[7] if len(values) > 7 else 0.0
+    for line in lines:
+        fields = line.split()
+        if fields and fields[0] == name:
+            values = [float(v) for v in fields[1:]]
+            return sum(values), values[7] if len(values) > 7 else 0.0
+    return 0.0, 0.0
+
+
+def steal_share(before: tuple[float, float], after: tuple[float, float]) -> float:
+    """Share of the CPU time the hypervisor took away between two :func:`cpu_times` readings."""
+    total = after[0] - before[0]
+    return (after[1] - before[1]) / total if total > 0 else 0.0
+
+
+def baseline(seconds: float) -> dict:
+    """The clock alone (no step, no device, no other thread) with the same thread settings:
+    what the machine itself allows."""
+    import threading
+
+    from coopsteer.realtime.clock import PeriodicClock, PeriodStats, tune_thread
+    from coopsteer.realtime.config import LoopConfig
+
+    cfg = LoopConfig()
+    n = int(seconds * 1000)
+    out: dict = {}
+
+    def run():
+        granted = tune_thread(cfg.realtime_priority, cfg.priority, cfg.cpu if cfg.pin_cpu else None)
+        before = cpu_times(granted["cpu"])
+        clock, stats = (
+            PeriodicClock(1e-3, cfg.spin_us * 1e-6),
+            PeriodStats(n + 1, 1e-3, cfg.overrun_ms * 1e-3),
+        )
+        clock.start()
+        for _ in range(n):
+            stats.record(*clock.wait())
+        out.update(stats.summary(), steal_share_pinned_cpu=steal_share(before, cpu_times(granted["cpu"])))
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join()
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of driving (default 60)")
     parser.add_argument("--out", type=Path, default=None, help="result folder (default: a temporary one)")
+    parser.add_argument(
+        "--baseline", type=float, default=10.0, help="seconds of the bare clock first (0: none)"
+    )
     args = parser.parse_args(argv)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench-realtime-")) / "run"
 
@@ -53,7 +97,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from coopsteer.realtime.commands import drive
 
-    total0, steal0 = cpu_times()
+    base = baseline(args.baseline) if args.baseline > 0 else None
+    cpus0 = {c: cpu_times(c) for c in range(os.cpu_count() or 1)}
+    all0 = cpu_times()
     load0 = os.getloadavg()
     cpu0, wall0 = time.process_time(), time.perf_counter()
     try:
@@ -83,11 +129,11 @@ def main(argv: list[str] | None = None) -> int:
             return exc.exit_code
         print("the drive stopped early on a fault; its timing up to the fault follows", file=sys.stderr)
     cpu1, wall1 = time.process_time(), time.perf_counter()
-    total1, steal1 = cpu_times()
+    all1 = cpu_times()
     timing = json.loads((out / "timing.json").read_text())
     drive_timing = timing["drives"][0]
     n_cpus = os.cpu_count() or 1
-    steal_share = (steal1 - steal0) / (total1 - total0) if total1 > total0 else 0.0
+    pinned = drive_timing.get("granted_cpu")
     bench = {
         "command": f"coopsteer drive --headless --device virtual --duration {args.duration:g} --out {out}",
         "ended": drive_timing.get("end_reason"),
@@ -106,7 +152,10 @@ def main(argv: list[str] | None = None) -> int:
         "sched_fifo": drive_timing.get("granted_sched_fifo"),
         "pinned_cpu": drive_timing.get("granted_cpu"),
         "cpus": n_cpus,
-        "steal_share_during_run": steal_share,
+        "steal_share_all_cpus": steal_share(all0, all1),
+        "steal_share_pinned_cpu": steal_share(cpus0[pinned], cpu_times(pinned))
+        if pinned is not None
+        else None,
         "load_average_before": load0[0],
         "load_average_after": os.getloadavg()[0],
     }
@@ -116,12 +165,25 @@ def main(argv: list[str] | None = None) -> int:
         f"p99 period error <= {TARGET_P99_ERROR_MS} ms": timing["period_error_p99_ms"] <= TARGET_P99_ERROR_MS,
         f"no period past {TARGET_OVERRUN_MS:g} ms": timing["overruns"] == 0,
     }
+    if base is not None:
+        bench["baseline_clock_alone"] = {
+            k: base[k]
+            for k in ("count", "period_error_p99_ms", "period_max_ms", "overruns", "steal_share_pinned_cpu")
+        }
     bench["checks"] = checks
     (out / "bench.json").write_text(json.dumps(bench, indent=1))
     width = max(len(k) for k in bench)
     for key, value in bench.items():
-        if key != "checks":
-            print(f"{key:<{width}}  {value:.4f}" if isinstance(value, float) else f"{key:<{width}}  {value}")
+        if isinstance(value, dict):
+            continue
+        print(f"{key:<{width}}  {value:.4f}" if isinstance(value, float) else f"{key:<{width}}  {value}")
+    if base is not None:
+        b = bench["baseline_clock_alone"]
+        print(
+            f"baseline (the clock alone, {args.baseline:g} s): p99 error {b['period_error_p99_ms']:.4f} ms, "
+            f"max {b['period_max_ms']:.3f} ms, {b['overruns']} overruns, "
+            f"steal {b['steal_share_pinned_cpu']:.1%}"
+        )
     for name, ok in checks.items():
         print(f"{'PASS' if ok else 'FAIL'}  {name}")
     print(f"-> {out / 'bench.json'}")

@@ -128,7 +128,7 @@ class SessionPlan:
 def _comparable(manifest: dict) -> dict:
     return {
         k: manifest.get(k)
-        for k in ("kind", "seed", "scenarios", "participant", "order", "settings", "scenario_def")
+        for k in ("kind", "seed", "scenarios", "participant", "order", "device", "settings", "scenario_def")
     }
 
 
@@ -163,8 +163,8 @@ def prepare_folder(out: Path, plan: SessionPlan, resume: bool) -> dict:
             raise ConfigError(f"{path} is not valid JSON; use another --out folder") from None
         if _comparable(old) != _comparable(manifest):
             raise ConfigError(
-                f"{out} holds another session (participant {old.get('participant')}, other "
-                "settings, seed or scenario); use another --out folder"
+                f"{out} holds another session (participant {old.get('participant')}, device "
+                f"{old.get('device')}; or other settings, seed or scenario); use another --out folder"
             )
         if not resume:
             done = [d["log"] for d in manifest["design"] if measured_done(out / "logs" / d["log"])]

@@ -28,11 +28,12 @@ SLOW_OK = [HealthCheck.too_slow, HealthCheck.data_too_large]
 
 def stream(values: np.ndarray, n: int) -> np.ndarray:
     """Pseudo-work of ``values`` through the O(1) streaming ring buffer, as the closed loop computes it."""
-    ring = np.zeros(n)
+    rings = np.zeros((2, n))
     pos, count, total = 0, 0, 0.0
     out = np.empty(values.shape[0])
     for i, v in enumerate(values):
-        pos, count, total, out[i] = window_push(ring, pos, count, total, float(v))
+        pos, count, total, out[i] = window_push(rings, 1, pos, count, total, float(v))
+    assert not rings[0].any()  # the other row is untouched
     return out
 
 
@@ -137,14 +138,14 @@ def test_estimate_status_start_of_log():
 
 
 def test_window_push_state():
-    ring = np.zeros(2)
-    pos, count, total, mean = window_push(ring, 0, 0, 0.0, 1.0)
+    ring = np.zeros((1, 2))
+    pos, count, total, mean = window_push(ring, 0, 0, 0, 0.0, 1.0)
     assert (pos, count, total, mean) == (1, 1, 1.0, 1.0)
-    pos, count, total, mean = window_push(ring, pos, count, total, 3.0)
+    pos, count, total, mean = window_push(ring, 0, pos, count, total, 3.0)
     assert (pos, count, total, mean) == (0, 2, 4.0, 2.0)
-    pos, count, total, mean = window_push(ring, pos, count, total, 5.0)
+    pos, count, total, mean = window_push(ring, 0, pos, count, total, 5.0)
     assert (pos, count, total, mean) == (1, 2, 8.0, 4.0)
-    np.testing.assert_array_equal(ring, [5.0, 3.0])
+    np.testing.assert_array_equal(ring[0], [5.0, 3.0])
 
 
 # --- Table 1 ---------------------------------------------------------------------------------------

@@ -25,8 +25,13 @@ def activation_factor(activation_s: float, dt: float) -> float:
 
 @jit
 def activation(value, command, factor):
-    """Exact first-order lag step towards ``command`` with step factor exp(-dt / T_a)."""
-    return command + (value - command) * factor
+    """Exact first-order lag step towards ``command`` with step factor exp(-dt / T_a).
+
+    A remainder below 1e-12 is dropped: a lag left to decay would otherwise sink into
+    subnormal numbers, which cost the processor a hundred times more per operation.
+    """
+    rest = (value - command) * factor
+    return command + rest if abs(rest) > 1e-12 else command
 
 
 @jit

@@ -49,27 +49,28 @@ def window_length(window_s: float, dt_s: float) -> int:
 
 
 @jit
-def window_push(ring, pos, count, total, value):
-    """Push one pseudo-power sample into a ring buffer; return ``(pos, count, total, mean)``.
+def window_push(rings, row, pos, count, total, value):
+    """Push one pseudo-power sample into row ``row`` of ring buffers; return ``(pos, count, total, mean)``.
 
-    ``ring`` (length N) is modified in place; ``pos`` is the slot for the next sample,
+    ``rings`` (rows x N) is modified in place; ``pos`` is the slot for the next sample,
     ``count`` how many samples are in the window (<= N), ``total`` their running sum.
     The mean is Eqs. 6-8 over the last N samples including this one. When the ring wraps,
-    the total is recomputed from the ring (amortised O(1)), bounding round-off.
+    the total is recomputed from the ring (amortised O(1)), bounding round-off. The rings are
+    indexed in place rather than sliced, so the hot loop creates no array views.
     """
-    n = ring.shape[0]
+    n = rings.shape[1]
     if count == n:
-        total -= ring[pos]
+        total -= rings[row, pos]
     else:
         count += 1
-    ring[pos] = value
+    rings[row, pos] = value
     total += value
     pos += 1
     if pos == n:
         pos = 0
         total = 0.0
         for i in range(count):
-            total += ring[i]
+            total += rings[row, i]
     return pos, count, total, total / count
 
 

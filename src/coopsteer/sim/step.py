@@ -171,14 +171,14 @@ def update_status(s, p, rings, sensor):
         tau_c += p.tau_c_noise * sensor[k, 0]
         ydot += p.ydot_noise * sensor[k, 1]
     s.c_pos, s.c_count, s.c_total, s.w_c = window_push(
-        rings[0], s.c_pos, s.c_count, s.c_total, pseudo_power(tau_c, ydot)
+        rings, 0, s.c_pos, s.c_count, s.c_total, pseudo_power(tau_c, ydot)
     )
     s.das_pos, s.das_count, s.das_total, s.w_das = window_push(
-        rings[1], s.das_pos, s.das_count, s.das_total, pseudo_power(s.tau_das, ydot)
+        rings, 1, s.das_pos, s.das_count, s.das_total, pseudo_power(s.tau_das, ydot)
     )
     if s.tau_msl == s.tau_msl:
         s.msl_pos, s.msl_count, s.msl_total, s.w_msl = window_push(
-            rings[2], s.msl_pos, s.msl_count, s.msl_total, pseudo_power(s.tau_msl, ydot)
+            rings, 2, s.msl_pos, s.msl_count, s.msl_total, pseudo_power(s.tau_msl, ydot)
         )
     else:
         s.w_msl = math.nan

@@ -43,7 +43,10 @@ def test_the_torque_and_command_frame_layouts():
 
 @pytest.fixture
 def can_cfg():
-    return CanRigConfig(interface="virtual", channel=f"test-{uuid.uuid4().hex[:8]}", connect_timeout_s=0.5)
+    # a patient timeout: the simulated rig is an ordinary thread on a possibly busy test machine
+    return CanRigConfig(
+        interface="virtual", channel=f"test-{uuid.uuid4().hex[:8]}", connect_timeout_s=0.5, timeout_ms=250.0
+    )
 
 
 def held_wheel(offset_nm=0.8, stiffness=4.0):

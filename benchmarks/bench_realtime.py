@@ -97,6 +97,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from coopsteer.realtime.commands import drive
 
+    rig = args.rig
+    if args.patient:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rig = out.parent / f"{out.name}-patient-rig.toml"
+        rig.write_text("[loop]\nstall_limit_ms = 1000.0\n")
     base = baseline(args.baseline) if args.baseline > 0 else None
     cpus0 = {c: cpu_times(c) for c in range(os.cpu_count() or 1)}
     all0 = cpu_times()
@@ -109,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
             device="virtual",
             out=out,
             config=None,
-            rig=None,
+            rig=rig,
             seed=2015,
             condition="gain_tuned",
             duration=args.duration,
@@ -135,7 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     n_cpus = os.cpu_count() or 1
     pinned = drive_timing.get("granted_cpu")
     bench = {
-        "command": f"coopsteer drive --headless --device virtual --duration {args.duration:g} --out {out}",
+        "command": f"coopsteer drive --headless --device virtual --duration {args.duration:g} --out {out}"
+        + (f" --rig {rig}" if rig else ""),
         "ended": drive_timing.get("end_reason"),
         "ticks": timing["count"] + 1,
         "rate_hz": 1e3 / timing["period_mean_ms"],

@@ -90,6 +90,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--baseline", type=float, default=10.0, help="seconds of the bare clock first (0: none)"
     )
+    parser.add_argument("--rig", type=Path, default=None, help="rig settings file (default: the defaults)")
+    parser.add_argument(
+        "--patient",
+        action="store_true",
+        help="stall limit 1 s: measure through stalls of the machine instead of stopping at the first",
+    )
     args = parser.parse_args(argv)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench-realtime-")) / "run"
 

@@ -7,4 +7,4 @@ environment variable ``NUMBA_DISABLE_JIT=1`` runs the very same code as plain Py
 
 from numba import njit
 
-jit = njit(cache=True, nogil=True, error_model="numpy", inline="always")
+jit = njit(cache=True, nogil=True, error_model="numpy")

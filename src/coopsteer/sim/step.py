@@ -57,7 +57,9 @@ def perceive_traffic(s, p, traffic):
         ov = traffic[i]
         dx = vehicle_x(traffic, i, s.t, s.x) - s.x
         last_dx = max(last_dx, dx)
-        seen = abs(dx) < p.visibility
+        if abs(dx) >= p.visibility:  # out of sight: neither seen nor touching
+            continue
+        seen = True
         if abs(s.y - lane_center(ov.lane, p.lane_width, p.side)) < VEHICLE_WIDTH_M and abs(dx) < 0.5 * (
             HOST_LENGTH_M + ov.length
         ):

@@ -159,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
         "overruns_past_2ms": timing["overruns"],
         "late_p99_ms": drive_timing["late_p99_ms"],
         "late_max_ms": drive_timing["late_max_ms"],
+        "work_per_tick_mean_ms": drive_timing.get("work_mean_ms"),
+        "work_per_tick_p99_ms": drive_timing.get("work_p99_ms"),
         "cpu_share_haptic_thread": timing["cpu_share_loop"],
         "cpu_share_process": (cpu1 - cpu0) / (wall1 - wall0),
         "sched_fifo": drive_timing.get("granted_sched_fifo"),

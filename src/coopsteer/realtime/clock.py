@@ -110,6 +110,7 @@ class PeriodStats:
     def __init__(self, capacity: int, period_s: float, overrun_s: float = 2e-3):
         self.starts = np.zeros(max(2, capacity))
         self.late = np.zeros(max(2, capacity))
+        self.work = np.zeros(max(2, capacity))
         self.n = 0
         self.overruns = 0  # periods longer than overrun_s so far
         self.last = 0.0
@@ -122,12 +123,17 @@ class PeriodStats:
         if n >= self.starts.shape[0]:
             self.starts = np.concatenate([self.starts, np.zeros_like(self.starts)])
             self.late = np.concatenate([self.late, np.zeros_like(self.late)])
+            self.work = np.concatenate([self.work, np.zeros_like(self.work)])
         self.starts[n] = now
         self.late[n] = now - deadline
         if n and now - self.last > self.overrun_s:
             self.overruns += 1
         self.last = now
         self.n = n + 1
+
+    def worked(self, seconds: float) -> None:
+        """Note how long the last recorded tick's work took (from its start to its motor command)."""
+        self.work[self.n - 1] = seconds
 
     def periods(self) -> np.ndarray:
         """Intervals between successive tick starts [s]."""
@@ -140,7 +146,15 @@ class PeriodStats:
 
     def summary(self) -> dict:
         """Period mean, p50, p99, max, p99 of |period - nominal|, overruns and lateness [ms]."""
-        return summarise(self.periods(), self.late[: self.n], self.period_s, self.overrun_s)
+        out = summarise(self.periods(), self.late[: self.n], self.period_s, self.overrun_s)
+        if self.n:
+            work = self.work[: self.n]
+            out.update(
+                work_mean_ms=float(work.mean() * 1e3),
+                work_p99_ms=float(np.percentile(work, 99) * 1e3),
+                work_max_ms=float(work.max() * 1e3),
+            )
+        return out
 
 
 def summarise(periods: np.ndarray, late: np.ndarray, period_s: float, overrun_s: float) -> dict:

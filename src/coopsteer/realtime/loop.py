@@ -182,6 +182,7 @@ class HapticLoop:
                 self.motor = limiter(want)
                 device.actuate(self.motor)
                 self.heartbeat = time.perf_counter()
+                stats.worked(self.heartbeat - now)
                 k += 1
                 self.steps = k
                 if k % log_every == 0:

@@ -98,6 +98,9 @@ class SimConfig(_Frozen):
     dt_s: float = Field(0.001, gt=0, le=0.02, description="fixed step (1 ms = the haptic loop)")
     log_every: int = Field(10, ge=1, le=1000, description="log one row every N steps")
     driver_rate_hz: float = Field(100.0, gt=0, le=1000, description="update rate of the driver's decisions")
+    traffic_rate_hz: float = Field(
+        20.0, gt=0, le=1000, description="rate of traffic perception: gaps, collisions, end of the trial"
+    )
 
 
 class Distribution(_Frozen):

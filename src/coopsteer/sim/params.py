@@ -34,6 +34,7 @@ _INT_PARAMS = (
     "literal",
     "log_every",
     "driver_every",
+    "traffic_every",
     "max_steps",
     "hand_source",
     "d_delay_n",
@@ -115,6 +116,7 @@ _INT_STATE = (
     "drv_lane",
     "tick",
     "next_tick",
+    "next_traffic",
     "delay_pos",
     "collision",
     "n_collisions",
@@ -204,6 +206,7 @@ def pack_params(
     )
     k_us = understeer_gradient(v.mass_kg, v.lf_m, v.lr_m, v.cf_n_per_rad, v.cr_n_per_rad)
     driver_every = max(1, int(round(1.0 / (sim.driver_rate_hz * sim.dt_s))))
+    traffic_every = max(1, int(round(1.0 / (sim.traffic_rate_hz * sim.dt_s))))
     driver_dt = driver_every * sim.dt_s
     duration = scenario.max_duration_s if duration_s is None else duration_s
     load_f = v.mass_kg * GRAVITY_MPS2 * v.lr_m / v.wheelbase_m
@@ -217,6 +220,7 @@ def pack_params(
         literal=GAIN_FORMS[asst.gain_form],
         log_every=sim.log_every,
         driver_every=driver_every,
+        traffic_every=traffic_every,
         max_steps=int(math.ceil(duration / sim.dt_s)),
         hand_source=hand_source,
         d_delay_n=d_delay_n,

@@ -240,9 +240,12 @@ def integrate_vehicle_state(s, p):
 @jit
 def step(s, p, traffic, rings, delay, noise, sensor):
     """Advance the closed loop by one step ``p.dt`` (Fig. 1 of the paper)."""
-    if s.k == s.next_tick:  # the driver's update rate, without an integer division per step
-        s.next_tick += p.driver_every
+    # counters instead of an integer division per step
+    if s.k == s.next_traffic:  # traffic perception at its own (lower) rate
+        s.next_traffic += p.traffic_every
         perceive_traffic(s, p, traffic)
+    if s.k == s.next_tick:  # the driver's decisions and steering command
+        s.next_tick += p.driver_every
         if p.hand_source == VIRTUAL:
             driver_decide(s, p, delay, noise)
     s.tau_msl = hand_torque(s, p)

@@ -18,7 +18,15 @@ def test_virtual_drive_equals_the_offline_simulation(tmp_path, rig, make_trial):
     assert list(online.columns) == [c[0] for c in COLUMNS]
     assert online.shape == offline.shape == (101, len(COLUMNS))
     for name in online.columns:  # bit for bit: the same compiled step, the same seed
+        if name == "tau_motor":  # only a real-time drive has a motor
+            continue
         np.testing.assert_array_equal(online[name].to_numpy(), offline[name].to_numpy(), err_msg=name)
+    assert offline["tau_motor"].isna().all()
+    # what the motor was sent: the assist plus the vehicle's feel, through the limiter (row 0 precedes any tick)
+    sent = online["tau_motor"].to_numpy()[1:]
+    np.testing.assert_allclose(
+        sent, np.clip(online["tau_das"] + online["tau_v"], -2.0, 2.0).to_numpy()[1:], atol=0.05
+    )
     assert (online.dtypes == offline.dtypes).all()
     assert meta["realtime"] is True and meta["hand_source"] == "virtual"
     assert meta["condition"] == "gain_tuned" and meta["steps"] == 1000

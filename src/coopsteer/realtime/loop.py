@@ -180,6 +180,7 @@ class HapticLoop:
                 if not math.isfinite(want):
                     raise FloatingPointError(f"the motor torque is not finite ({want}) at t = {s['t']:.3f} s")
                 self.motor = limiter(want)
+                s["tau_motor"] = self.motor
                 device.actuate(self.motor)
                 self.heartbeat = time.perf_counter()
                 stats.worked(self.heartbeat - now)

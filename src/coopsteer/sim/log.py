@@ -31,6 +31,12 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("tau_msl", "f8", "N*m", "driver muscle torque (known in simulation only; NaN from a real person)"),
     ("tau_das", "f8", "N*m", "assist motor torque (Eq. 11)"),
     ("tau_v", "f8", "N*m", "torque from the vehicle: self-aligning torque and simulator viscosity"),
+    (
+        "tau_motor",
+        "f8",
+        "N*m",
+        "torque sent to the wheel's motor after the safety limiter (real time; NaN offline)",
+    ),
     ("y_d", "f8", "m", "assist target lane centre (for 'none': centre of the lane the CG is in)"),
     ("K", "f8", "N*m/m", "assist gain K(w_das) (Eq. 12); 0 for 'none'"),
     ("e", "f8", "m", "lateral error y_d - y"),

@@ -138,6 +138,7 @@ _FLOAT_STATE = (
     "tau_msl",
     "tau_das",
     "tau_v",
+    "tau_motor",
     "f_yf",
     "c_total",
     "das_total",
@@ -293,6 +294,7 @@ def initial_state() -> np.ndarray:
     """The state record at t = 0: centred in the travel lane, wheel straight, nothing felt yet."""
     s = np.zeros(1, dtype=STATE_DTYPE)
     for name in (
+        "tau_motor",
         "gap_ahead",
         "gap_beside",
         "drv_gap",

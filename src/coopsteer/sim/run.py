@@ -42,6 +42,7 @@ def write_row(log, i, s):
     r.tau_msl = s.tau_msl
     r.tau_das = s.tau_das
     r.tau_v = s.tau_v
+    r.tau_motor = s.tau_motor
     r.y_d = s.y_d
     r.K = s.K
     r.e = s.e

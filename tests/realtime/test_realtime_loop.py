@@ -22,7 +22,7 @@ def test_virtual_drive_equals_the_offline_simulation(tmp_path, rig, make_trial):
             continue
         np.testing.assert_array_equal(online[name].to_numpy(), offline[name].to_numpy(), err_msg=name)
     assert offline["tau_motor"].isna().all()
-    # what the motor was sent: the assist plus the vehicle's feel, through the limiter (row 0 precedes any tick)
+    # the motor got the assist plus the vehicle's feel, through the limiter (row 0 precedes any tick)
     sent = online["tau_motor"].to_numpy()[1:]
     np.testing.assert_allclose(
         sent, np.clip(online["tau_das"] + online["tau_v"], -2.0, 2.0).to_numpy()[1:], atol=0.05

@@ -62,16 +62,21 @@ def main() -> None:
     scen = load_scenario("B")
     people = sample(10, 2015)
     run_trial(Trial(Settings(), people[0], scen, 1))  # warm up
-    trials = [
-        Trial(Settings().with_condition(c), p, scen, 7) for p in people for c in ("none", "gain_tuned", "tlc")
-    ]
-    t0 = time.perf_counter()
-    results = run_batch(trials)
-    batch_s = time.perf_counter() - t0
-    steps = sum(r.meta["steps"] for r in results)
+    rates = []
+    for _ in range(3):  # the host steals CPU time now and then: report the best and the median of three
+        trials = [
+            Trial(Settings().with_condition(c), p, scen, 7)
+            for p in people
+            for c in ("none", "gain_tuned", "tlc")
+        ]
+        t0 = time.perf_counter()
+        results = run_batch(trials)
+        batch_s = time.perf_counter() - t0
+        steps = sum(r.meta["steps"] for r in results)
+        rates.append(steps / batch_s / 1e6)
     print(
-        f"batch of {len(trials)} B trials: {steps:,} steps in {batch_s:.2f} s = "
-        f"{steps / batch_s / 1e6:.2f} M steps/s"
+        f"batch of {len(trials)} B trials, {steps:,} steps: best {max(rates):.2f}, "
+        f"median {sorted(rates)[1]:.2f} M steps/s"
     )
 
     trial = Trial(Settings(), sample(1, 2015)[0], scen, 2015)

@@ -20,6 +20,7 @@ from coopsteer.estimation.cooperative import (
     sliding_mean,
     window_length,
     window_push,
+    window_rings,
 )
 
 G1, G2 = 0.2, 0.1
@@ -28,12 +29,13 @@ SLOW_OK = [HealthCheck.too_slow, HealthCheck.data_too_large]
 
 def stream(values: np.ndarray, n: int) -> np.ndarray:
     """Pseudo-work of ``values`` through the O(1) streaming ring buffer, as the closed loop computes it."""
-    rings = np.zeros((2, n))
-    pos, count, total = 0, 0, 0.0
+    rings = window_rings(2, n)
+    pos, count = 0, 0
     out = np.empty(values.shape[0])
     for i, v in enumerate(values):
-        pos, count, total, out[i] = window_push(rings, 1, pos, count, total, float(v))
-    assert not rings[0].any()  # the other row is untouched
+        pos, count = window_push(rings, pos, count, (float(v), -2.0 * float(v)))
+        out[i] = rings[0, n] / count
+        assert rings[1, n] / count == pytest.approx(-2.0 * out[i], rel=1e-12, abs=1e-12)  # rows independent
     return out
 
 
@@ -138,14 +140,14 @@ def test_estimate_status_start_of_log():
 
 
 def test_window_push_state():
-    ring = np.zeros((1, 2))
-    pos, count, total, mean = window_push(ring, 0, 0, 0, 0.0, 1.0)
-    assert (pos, count, total, mean) == (1, 1, 1.0, 1.0)
-    pos, count, total, mean = window_push(ring, 0, pos, count, total, 3.0)
-    assert (pos, count, total, mean) == (0, 2, 4.0, 2.0)
-    pos, count, total, mean = window_push(ring, 0, pos, count, total, 5.0)
-    assert (pos, count, total, mean) == (1, 2, 8.0, 4.0)
-    np.testing.assert_array_equal(ring[0], [5.0, 3.0])
+    rings = window_rings(1, 2)
+    pos, count = window_push(rings, 0, 0, (1.0,))
+    assert (pos, count, rings[0, 2] / count) == (1, 1, 1.0)
+    pos, count = window_push(rings, pos, count, (3.0,))
+    assert (pos, count, rings[0, 2] / count) == (0, 2, 2.0)
+    pos, count = window_push(rings, pos, count, (5.0,))
+    assert (pos, count, rings[0, 2] / count) == (1, 2, 4.0)
+    np.testing.assert_array_equal(rings[0], [5.0, 3.0, 8.0])
 
 
 # --- Table 1 ---------------------------------------------------------------------------------------

@@ -5,8 +5,8 @@ current sample; before a whole window has elapsed it is the mean of the samples 
 Two forms that agree to round-off:
 
 * streaming (:func:`window_push`), O(1) per sample, used by the closed loop and the
-  real-time loop: a running sum over a ring buffer, re-summed exactly each time the ring
-  wraps so that round-off cannot accumulate over a long trial;
+  real-time loop: running sums over ring buffers (one row per signal), re-summed exactly each
+  time the rings wrap so that round-off cannot accumulate over a long trial;
 * offline (:func:`estimate_status`), over whole arrays, for logs from a rig or a car.
 """
 
@@ -49,29 +49,39 @@ def window_length(window_s: float, dt_s: float) -> int:
 
 
 @jit
-def window_push(rings, row, pos, count, total, value):
-    """Push one pseudo-power sample into row ``row`` of ring buffers; return ``(pos, count, total, mean)``.
+def window_push(rings, pos, count, values):
+    """Push one pseudo-power sample per row into ring buffers; return the new ``(pos, count)``.
 
-    ``rings`` (rows x N) is modified in place; ``pos`` is the slot for the next sample,
-    ``count`` how many samples are in the window (<= N), ``total`` their running sum.
-    The mean is Eqs. 6-8 over the last N samples including this one. When the ring wraps,
-    the total is recomputed from the ring (amortised O(1)), bounding round-off. The rings are
-    indexed in place rather than sliced, so the hot loop creates no array views.
+    ``rings`` has one row per signal and N + 1 columns: N slots, then the running sum. ``pos``
+    is the slot for the next samples, ``count`` how many samples each window holds (<= N);
+    ``values`` one sample per row. Afterwards ``rings[r, N] / count`` is Eqs. 6-8 for row r:
+    the mean of the last N samples including this one. The rows share position and count, and
+    the rings are indexed in place (no array views in the hot loop). When the rings wrap, the
+    sums are recomputed from the slots (amortised O(1)), bounding round-off.
     """
-    n = rings.shape[1]
-    if count == n:
-        total -= rings[row, pos]
-    else:
+    n = rings.shape[1] - 1
+    full = count == n
+    if not full:
         count += 1
-    rings[row, pos] = value
-    total += value
+    for r in range(rings.shape[0]):
+        if full:
+            rings[r, n] -= rings[r, pos]
+        rings[r, pos] = values[r]
+        rings[r, n] += values[r]
     pos += 1
     if pos == n:
         pos = 0
-        total = 0.0
-        for i in range(count):
-            total += rings[row, i]
-    return pos, count, total, total / count
+        for r in range(rings.shape[0]):
+            total = 0.0
+            for i in range(count):
+                total += rings[r, i]
+            rings[r, n] = total
+    return pos, count
+
+
+def window_rings(n_signals: int, n_window: int) -> np.ndarray:
+    """Zeroed ring buffers for :func:`window_push`: ``n_signals`` rows of N slots and a sum."""
+    return np.zeros((n_signals, n_window + 1))
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from coopsteer import __version__
 from coopsteer._jit import jit
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
+from coopsteer.estimation.cooperative import window_rings
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import LOG_DTYPE, to_frame, write_parquet
 from coopsteer.sim.params import VIRTUAL, initial_state, pack_params
@@ -120,7 +121,7 @@ class Trial:
         p = self.params[0]
         self.state = initial_state()
         self.traffic = self.scenario.traffic_array(self.settings.road.n_lanes)
-        self.rings = np.zeros((3, int(p["n_window"])))
+        self.rings = window_rings(3, int(p["n_window"]))
         self.delay = np.zeros((int(p["d_delay_n"]) + 1, 2))
         rng = np.random.default_rng(trial_seed(self.seed, self.participant.id, self.scenario.name, cond))
         n_ticks = int(p["max_steps"]) // int(p["driver_every"]) + 2

@@ -172,18 +172,16 @@ def update_status(s, p, rings, sensor):
         k = min(s.k, sensor.shape[0] - 1)
         tau_c += p.tau_c_noise * sensor[k, 0]
         ydot += p.ydot_noise * sensor[k, 1]
-    s.c_pos, s.c_count, s.c_total, s.w_c = window_push(
-        rings, 0, s.c_pos, s.c_count, s.c_total, pseudo_power(tau_c, ydot)
+    msl_known = s.tau_msl == s.tau_msl
+    p_msl = pseudo_power(s.tau_msl, ydot) if msl_known else 0.0
+    s.w_pos, s.w_count = window_push(
+        rings, s.w_pos, s.w_count, (pseudo_power(tau_c, ydot), pseudo_power(s.tau_das, ydot), p_msl)
     )
-    s.das_pos, s.das_count, s.das_total, s.w_das = window_push(
-        rings, 1, s.das_pos, s.das_count, s.das_total, pseudo_power(s.tau_das, ydot)
-    )
-    if s.tau_msl == s.tau_msl:
-        s.msl_pos, s.msl_count, s.msl_total, s.w_msl = window_push(
-            rings, 2, s.msl_pos, s.msl_count, s.msl_total, pseudo_power(s.tau_msl, ydot)
-        )
-    else:
-        s.w_msl = math.nan
+    n = rings.shape[1] - 1
+    inv = 1.0 / s.w_count
+    s.w_c = rings[0, n] * inv
+    s.w_das = rings[1, n] * inv
+    s.w_msl = rings[2, n] * inv if msl_known else math.nan
     s.status = classify(s.w_c, s.w_das, p.gamma1_sq, p.gamma2_sq)
     return ydot
 

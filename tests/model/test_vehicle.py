@@ -160,7 +160,7 @@ def test_saturating_tyre_saturates_at_f_max(saturating_params):
 def test_axle_force_bounded_odd_and_below_linear(alpha, stiffness, f_max):
     f = axle_force(stiffness, alpha, True, f_max)
     assert abs(f) <= f_max * (1 + 1e-12)
-    assert abs(f) <= abs(stiffness * alpha) * (1 + 1e-12)
+    assert abs(f) <= abs(stiffness * alpha) * (1 + 1e-12) + 1e-300  # subnormal slips round up
     assert axle_force(stiffness, -alpha, True, f_max) == -f
     assert axle_force(stiffness, alpha, False, f_max) == stiffness * alpha
 

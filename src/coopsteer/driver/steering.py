@@ -27,10 +27,17 @@ from coopsteer._jit import jit
 
 
 @jit
-def ou_step(value, tau_s, sigma, dt, normal):
-    """Exact step of an Ornstein-Uhlenbeck process with stationary std ``sigma``."""
+def ou_step(value, a, b, normal):
+    """Exact step of an Ornstein-Uhlenbeck process: a * value + b * normal (see :func:`ou_factors`)."""
+    return a * value + b * normal
+
+
+def ou_factors(tau_s: float, sigma: float, dt: float) -> tuple[float, float]:
+    """Step factors ``(a, b)`` of an OU process of time constant ``tau_s`` [s] and stationary std
+    ``sigma`` sampled every ``dt`` [s]: a = exp(-dt / tau), b = sigma sqrt(1 - a^2). Computed once
+    per trial, not per step."""
     a = math.exp(-dt / tau_s)
-    return a * value + sigma * math.sqrt(1.0 - a * a) * normal
+    return a, sigma * math.sqrt(1.0 - a * a)
 
 
 @jit
@@ -73,11 +80,12 @@ def feedforward_angle(accel_ref, p):
 
 
 @jit
-def smooth_wander(raw, wander, tau_s, sigma, dt, normal):
+def smooth_wander(raw, wander, a, b, normal):
     """One step of the second-order Gauss-Markov lane wander; returns ``(raw, wander)`` [m].
 
-    ``raw`` is an OU process of std sqrt(2) sigma; ``wander`` its exact first-order lag with
-    the same time constant, whose stationary std is then ``sigma``.
+    ``raw`` is an OU process of std sqrt(2) sigma (factors ``a, b`` from
+    ``ou_factors(tau, sqrt(2) sigma, dt)``); ``wander`` its exact first-order lag with the same
+    time constant, whose stationary std is then ``sigma``.
     """
-    raw = ou_step(raw, tau_s, math.sqrt(2.0) * sigma, dt, normal)
-    return raw, raw + (wander - raw) * math.exp(-dt / tau_s)
+    raw = ou_step(raw, a, b, normal)
+    return raw, raw + (wander - raw) * a

@@ -17,6 +17,7 @@ from coopsteer.assist.lkas import lag_factor
 from coopsteer.config import Settings
 from coopsteer.driver.neuromuscular import activation_factor
 from coopsteer.driver.population import Participant
+from coopsteer.driver.steering import ou_factors
 from coopsteer.estimation.cooperative import window_length
 from coopsteer.model.road import side_sign
 from coopsteer.model.vehicle import GRAVITY_MPS2, understeer_gradient
@@ -84,6 +85,10 @@ _FLOAT_PARAMS = (
     "d_tolerance_m",
     "d_integral_s",
     "d_wander_m",
+    "d_wander_a",
+    "d_wander_b",
+    "d_noise_a",
+    "d_noise_b",
     "d_wander_tau_s",
     "d_activation_s",
     "d_k_arm",
@@ -206,6 +211,8 @@ def pack_params(
     load_f = v.mass_kg * GRAVITY_MPS2 * v.lr_m / v.wheelbase_m
     pr = participant
     d_delay_n = max(0, int(round(pr.delay_s / driver_dt)))
+    wander_a, wander_b = ou_factors(pr.wander_tau_s, math.sqrt(2.0) * pr.wander_m, driver_dt)
+    noise_a, noise_b = ou_factors(pr.motor_noise_tau_s, pr.motor_noise_nm, driver_dt)
     values = dict(
         saturating=int(v.tyre == "saturating"),
         n_lanes=rd.n_lanes,
@@ -258,6 +265,10 @@ def pack_params(
         d_tolerance_m=pr.tolerance_m,
         d_integral_s=pr.integral_s,
         d_wander_m=pr.wander_m,
+        d_wander_a=wander_a,
+        d_wander_b=wander_b,
+        d_noise_a=noise_a,
+        d_noise_b=noise_b,
         d_wander_tau_s=pr.wander_tau_s,
         d_delay_s=d_delay_n * driver_dt,
         d_lead_s=pr.delay_s + pr.activation_s,

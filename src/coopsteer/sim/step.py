@@ -134,10 +134,8 @@ def driver_decide(s, p, delay, noise):
         s.y_ref = lane_center(s.drv_lane, p.lane_width, p.side)
         y_then, v_then, wander_share = s.y_ref, 0.0, 1.0
     j = min(s.tick, noise.shape[0] - 1)
-    s.wander_raw, s.wander = smooth_wander(
-        s.wander_raw, s.wander, p.d_wander_tau_s, p.d_wander_m, p.driver_dt, noise[j, 0]
-    )
-    s.noise_held = ou_step(s.noise_held, p.d_noise_tau_s, p.d_noise_nm, p.driver_dt, noise[j, 1])
+    s.wander_raw, s.wander = smooth_wander(s.wander_raw, s.wander, p.d_wander_a, p.d_wander_b, noise[j, 0])
+    s.noise_held = ou_step(s.noise_held, p.d_noise_a, p.d_noise_b, noise[j, 1])
     tolerance = p.d_tolerance_m * (1.0 - s.cocontraction)
     y_aim = y_then + wander_share * s.wander
     e_prev = satisficed(y_aim + v_then * p.d_preview_s - (y_seen + ydot_seen * p.d_preview_s), tolerance)

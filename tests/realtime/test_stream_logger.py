@@ -5,9 +5,14 @@ import time
 import numpy as np
 import pytest
 
+from coopsteer.config import Settings
+from coopsteer.driver.population import sample
 from coopsteer.realtime.logger import StreamLogger, finalize, read_stream, recover
+from coopsteer.scenario import load_scenario
 from coopsteer.sim.log import LOG_DTYPE, NAMES, read_parquet
-from coopsteer.sim.params import initial_state
+from coopsteer.sim.params import initial_state, pack_params
+
+PARAMS = pack_params(Settings(), sample(1, 0)[0], load_scenario("A"))[0]
 
 
 def fill(logger, n, t0=0.0):
@@ -15,7 +20,7 @@ def fill(logger, n, t0=0.0):
     for i in range(n):
         s["t"] = t0 + 0.01 * i
         s["status"] = 1 + i % 4
-        logger.row(s)
+        logger.row(s, PARAMS)
 
 
 def wait_for(logger, batches):

@@ -90,11 +90,11 @@ class StreamLogger:
         not while the writer thread competes with the haptic thread."""
         self._batch(np.zeros(self.chunk_rows, dtype=LOG_DTYPE), self.chunk_rows)
 
-    def row(self, s) -> None:
-        """Append the state record ``s`` as one log row (haptic thread)."""
+    def row(self, s, p) -> None:
+        """Append the state record ``s`` (with params record ``p``) as one log row (haptic thread)."""
         if self.error is not None:
             raise RuntimeError(f"the log writer failed: {self.error}")
-        write_row(self._chunk, self._i, s)
+        write_row(self._chunk, self._i, s, p)
         self._i += 1
         self.rows += 1
         if self._i == self.chunk_rows:

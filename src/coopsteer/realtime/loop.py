@@ -137,7 +137,7 @@ class HapticLoop:
             t.noise,
             t.sensor,
         )
-        s = state[0]
+        s, p = state[0], params[0]
         device, limiter, logger, stats, stop = (
             self.device,
             self.limiter,
@@ -187,7 +187,7 @@ class HapticLoop:
                 k += 1
                 self.steps = k
                 if k % log_every == 0:
-                    logger.row(s)
+                    logger.row(s, p)
                     now_lane = lane_of(s["y"], width, side, n_lanes)
                     if now_lane != lane:
                         self.lane_changes += 1
@@ -269,7 +269,7 @@ def warm_up(trial: Trial) -> None:
         trial.sensor,
         1,
     )
-    write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0])
+    write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0], trial.params[0])
     lane_of(0.0, 3.0, -1.0, 2)
 
 
@@ -352,7 +352,7 @@ def run_drive(
     )
     helper_priority = max(1, rig.loop.priority - 2) if rig.loop.realtime_priority else None
     logger = StreamLogger(stream, base, chunk_rows, priority=helper_priority).start()
-    logger.row(s)  # row 0 is t = 0, as offline
+    logger.row(s, p)  # row 0 is t = 0, as offline
     loop = HapticLoop(trial, device, limiter, logger, rig, stop_on_done)
     old_switch = sys.getswitchinterval()
     gc.collect()

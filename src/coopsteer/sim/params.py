@@ -147,7 +147,6 @@ _FLOAT_STATE = (
     "K",
     "y_d",
     "e",
-    "tlc",
     "lc_t0",
     "lc_from",
     "lc_v0",
@@ -308,7 +307,7 @@ def initial_state() -> np.ndarray:
         "meas_tau_c",
     ):
         s[0][name] = np.nan
-    for name in ("tlc", "ret_behind", "ret_ahead"):
+    for name in ("ret_behind", "ret_ahead"):
         s[0][name] = np.inf
     s[0]["status"] = 1
     return s

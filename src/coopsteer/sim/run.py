@@ -16,6 +16,7 @@ import pandas as pd
 
 from coopsteer import __version__
 from coopsteer._jit import jit
+from coopsteer.assist.tlc import approaching_marker
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
 from coopsteer.estimation.cooperative import window_rings
@@ -28,8 +29,12 @@ CONDITION_SEED = {"none": 0, "gain_tuned": 1, "tlc": 2}
 
 
 @jit
-def write_row(log, i, s):
-    """Copy the logged quantities of state ``s`` into row ``i`` of the structured log."""
+def write_row(log, i, s, p):
+    """Copy the logged quantities of state ``s`` into row ``i`` of the structured log.
+
+    The time to line crossing (Eq. 15) is computed here, for every condition, from the logged
+    position and lateral velocity (the TLC assist computes it for itself every step).
+    """
     r = log[i]
     r.t = s.t
     r.x = s.x
@@ -51,7 +56,7 @@ def write_row(log, i, s):
     r.w_das = s.w_das
     r.w_msl = s.w_msl
     r.state = s.status
-    r.tlc = s.tlc
+    r.tlc = approaching_marker(s.y, s.ydot, p.lane_width, p.side, p.n_lanes)[0]
     r.gap_ahead = s.gap_ahead
     r.gap_beside = s.gap_beside
     r.y_ref = s.y_ref
@@ -68,13 +73,13 @@ def simulate(state, params, traffic, rings, delay, noise, sensor, log):
     s = state[0]
     p = params[0]
     n = 0
-    write_row(log, n, s)
+    write_row(log, n, s, p)
     n += 1
     next_row = s.k + p.log_every
     while s.done == 0 and s.k < p.max_steps:
         step(s, p, traffic, rings, delay, noise, sensor)
         if s.k == next_row and n < log.shape[0]:
-            write_row(log, n, s)
+            write_row(log, n, s, p)
             n += 1
             next_row += p.log_every
     return n

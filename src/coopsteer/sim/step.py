@@ -187,8 +187,6 @@ def update_status(s, p, rings, sensor):
 @jit
 def assist_update(s, p, ydot_measured):
     """Gain (Eq. 12), target lane (Eqs. 13-15) and assist torque (Eq. 11) for this step."""
-    tlc, beyond = approaching_marker(s.y, s.ydot, p.lane_width, p.side, p.n_lanes)
-    s.tlc = tlc
     if p.condition == NONE:
         s.target_lane = lane_of(s.y, p.lane_width, p.side, p.n_lanes)
         s.K = 0.0
@@ -200,6 +198,7 @@ def assist_update(s, p, ydot_measured):
         )
     else:
         s.K = p.k0
+        tlc, beyond = approaching_marker(s.y, s.ydot, p.lane_width, p.side, p.n_lanes)
         s.target_lane = tlc_switch(s.target_lane, tlc, beyond, p.tlc_threshold)
     s.y_d = lane_center(s.target_lane, p.lane_width, p.side)
     s.e = s.y_d - s.y

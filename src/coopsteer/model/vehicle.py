@@ -32,11 +32,10 @@ def axle_force(stiffness, alpha, saturating, f_max):
 def tyre_forces(vy, r, delta, p):
     """Front and rear axle lateral forces [N] for road-wheel angle ``delta`` [rad].
 
-    ``p`` holds ``speed_mps, lf_m, lr_m, cf, cr, saturating, fzf_max, fzr_max``.
+    ``p`` holds ``inv_speed`` (1 / V), ``lf_m, lr_m, cf, cr, saturating, fyf_max, fyr_max``.
     """
-    v = p.speed_mps
-    alpha_f = delta - (vy + p.lf_m * r) / v
-    alpha_r = -(vy - p.lr_m * r) / v
+    alpha_f = delta - (vy + p.lf_m * r) * p.inv_speed
+    alpha_r = -(vy - p.lr_m * r) * p.inv_speed
     return (
         axle_force(p.cf, alpha_f, p.saturating, p.fyf_max),
         axle_force(p.cr, alpha_r, p.saturating, p.fyr_max),
@@ -48,9 +47,10 @@ def aligning_torque(f_yf, theta_dot, p):
     """Torque from the vehicle on the steering wheel [N*m], tau_v of Eq. 1.
 
     Aligning moment ``trail * F_yf`` brought through the steering ratio, scaled by the
-    steering-feel factor, plus simulator viscosity ``b_v * theta_dot``.
+    steering-feel factor (``p.aligning_gain`` = trail * eta / G_s, computed once per trial), plus
+    simulator viscosity ``b_v * theta_dot``.
     """
-    return -p.trail_m * f_yf / p.steering_ratio * p.feel_factor - p.viscosity * theta_dot
+    return -p.aligning_gain * f_yf - p.viscosity * theta_dot
 
 
 @jit
@@ -68,8 +68,8 @@ def integrate_vehicle(x, y, psi, vy, r, f_yf, f_yr, p, dt):
     of the continuous model exactly.
     """
     v = p.speed_mps
-    vy_new = vy + dt * ((f_yf + f_yr) / p.mass_kg - v * r)
-    r_new = r + dt * (p.lf_m * f_yf - p.lr_m * f_yr) / p.yaw_inertia
+    vy_new = vy + dt * ((f_yf + f_yr) * p.inv_mass - v * r)
+    r_new = r + dt * (p.lf_m * f_yf - p.lr_m * f_yr) * p.inv_yaw_inertia
     psi_new = psi + dt * r_new
     c, s = math.cos(psi_new), math.sin(psi_new)
     ydot = v * s + vy_new * c

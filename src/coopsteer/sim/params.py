@@ -42,6 +42,10 @@ _INT_PARAMS = (
 )
 _FLOAT_PARAMS = (
     "speed_mps",
+    "inv_speed",
+    "inv_mass",
+    "inv_yaw_inertia",
+    "aligning_gain",
     "mass_kg",
     "yaw_inertia",
     "lf_m",
@@ -225,6 +229,10 @@ def pack_params(
         hand_source=hand_source,
         d_delay_n=d_delay_n,
         speed_mps=v.speed_mps,
+        inv_speed=1.0 / v.speed_mps,
+        inv_mass=1.0 / v.mass_kg,
+        inv_yaw_inertia=1.0 / v.yaw_inertia_kgm2,
+        aligning_gain=v.trail_m * v.feel_factor / v.steering_ratio,
         mass_kg=v.mass_kg,
         yaw_inertia=v.yaw_inertia_kgm2,
         lf_m=v.lf_m,

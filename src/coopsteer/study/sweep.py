@@ -17,8 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from coopsteer.analysis import PAPER_METRICS  # noqa: E402
-from coopsteer.config import ConfigError, Settings  # noqa: E402
-from coopsteer.study.calibrate import current_value, with_values  # noqa: E402
+from coopsteer.config import ConfigError, Settings, settings_from_dict  # noqa: E402
 from coopsteer.study.conduct import StudyPlan, run_study  # noqa: E402
 from coopsteer.study.figures import CONDITION_COLORS, CONDITION_LABELS  # noqa: E402
 from coopsteer.study.report import build_outputs  # noqa: E402
@@ -42,20 +41,16 @@ def parse_assignment(text: str) -> tuple[str, list]:
 
 
 def _with(settings: Settings, key: str, value) -> Settings:
-    try:
-        current_value(settings, key) if not isinstance(value, str) else None
-    except AttributeError:
-        raise ConfigError(f"--set: '{key}' is not a setting (use table.field or driver.<name>)") from None
-    if isinstance(value, str):
-        table, field = key.split(".", 1)
-        data = settings.model_dump()
-        if table not in data or field not in data[table]:
-            raise ConfigError(f"--set: '{key}' is not a setting (use table.field)")
+    """The settings with ``table.field`` set to ``value`` (for ``driver.<name>``: its mean), validated."""
+    table, _, field = key.partition(".")
+    data = settings.model_dump()
+    if table not in data or field not in data[table]:
+        raise ConfigError(f"--set: '{key}' is not a setting (use table.field or driver.<name>)")
+    if table == "driver":
+        data[table][field]["mean"] = value
+    else:
         data[table][field] = value
-        from coopsteer.config import settings_from_dict
-
-        return settings_from_dict(data)
-    return with_values(settings, {key: value})
+    return settings_from_dict(data)
 
 
 def run_sweep(

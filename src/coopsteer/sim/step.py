@@ -59,19 +59,18 @@ def perceive_traffic(s, p, traffic):
         last_dx = max(last_dx, dx)
         if abs(dx) >= p.visibility:  # out of sight: neither seen nor touching
             continue
-        seen = True
         if abs(s.y - lane_center(ov.lane, p.lane_width, p.side)) < VEHICLE_WIDTH_M and abs(dx) < 0.5 * (
             HOST_LENGTH_M + ov.length
         ):
             s.collision = 1
-        if ov.lane == host_lane and 0.0 < dx < p.visibility and not dx >= s.gap_ahead:
+        if ov.lane == host_lane and dx > 0.0 and not dx >= s.gap_ahead:
             s.gap_ahead = dx
-        if abs(ov.lane - host_lane) == 1 and seen and not abs(dx) >= abs(s.gap_beside):
+        if abs(ov.lane - host_lane) == 1 and not abs(dx) >= abs(s.gap_beside):
             s.gap_beside = dx
-        if ov.lane == s.drv_lane and 0.0 < dx < p.visibility and not dx >= s.drv_gap:
+        if ov.lane == s.drv_lane and dx > 0.0 and not dx >= s.drv_gap:
             s.drv_gap = dx
             s.drv_closing = p.speed_mps - ov.speed
-        if ov.lane == back_lane and seen:
+        if ov.lane == back_lane:
             if dx <= 0.0:
                 s.ret_behind = min(s.ret_behind, -dx)
             else:

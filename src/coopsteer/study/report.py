@@ -11,10 +11,9 @@ import html
 import json
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics, repeated_measures
+from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics, repeated_measures, segment
 from coopsteer.sim.log import read_parquet
 from coopsteer.study.figures import bar_chart, lane_change_courses
 from coopsteer.study.table import comparison_a, paper_scenario_a, table2, table2_markdown
@@ -52,14 +51,15 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     return pd.concat(rows, ignore_index=True), logs
 
 
-def first_crossing(frame: pd.DataFrame, marker_y: float, direction: float) -> float | None:
-    """Time [s] at which y first crosses ``marker_y`` moving in ``direction`` (sign)."""
-    d = direction * (frame["y"].to_numpy() - marker_y)
-    idx = np.flatnonzero((d[:-1] < 0) & (d[1:] >= 0))
-    return float(frame["t"].iloc[idx[0] + 1]) if idx.size else None
+def first_crossing(frame: pd.DataFrame, road: dict) -> float | None:
+    """Time [s] of the CG's marker crossing in the trial's first lane change (the segmentation's)."""
+    seg = segment(
+        frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
+    )
+    return seg.lane_changes[0].t_cross if seg.lane_changes else None
 
 
-def time_course_figures(logs: dict, figdir: Path, side: float = -1.0) -> list[Path]:
+def time_course_figures(logs: dict, figdir: Path, road: dict) -> list[Path]:
     """Figs. 5 (Scenario A) and 6 (Scenario B): two participants, every condition."""
     out = []
     for fig_no, scen in ((5, "A"), (6, "B")):
@@ -68,7 +68,7 @@ def time_course_figures(logs: dict, figdir: Path, side: float = -1.0) -> list[Pa
             trials = {
                 c: logs[(scen, person, c)] for c in ("none", "gain_tuned", "tlc") if (scen, person, c) in logs
             }
-            cross = {c: first_crossing(f, 1.5 * side, side) for c, f in trials.items()}
+            cross = {c: first_crossing(f, road) for c, f in trials.items()}
             path = figdir / f"fig{fig_no}_{scen}_{person}.png"
             lane_change_courses(
                 trials, cross, f"Fig. {fig_no}: Scenario {scen}, {person}, first lane change", path
@@ -146,8 +146,7 @@ def build_outputs(folder: str | Path) -> Path:
     stats.to_csv(folder / "stats.csv", index=False)
     figdir = folder / "figures"
     figdir.mkdir(exist_ok=True)
-    side = -1.0 if manifest.get("settings", {}).get("road", {}).get("traffic_side", "left") == "left" else 1.0
-    figures = time_course_figures(logs, figdir, side)
+    figures = time_course_figures(logs, figdir, manifest.get("settings", {}).get("road", {}))
     paper = paper_scenario_a()
     for no, (metric, label) in FIGURES.items():
         path = figdir / f"fig{no}_{metric}.png"

@@ -16,6 +16,7 @@ import pandas as pd
 
 from coopsteer import __version__
 from coopsteer._jit import jit
+from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.tlc import approaching_marker
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
@@ -24,8 +25,6 @@ from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import LOG_DTYPE, to_frame, write_parquet
 from coopsteer.sim.params import VIRTUAL, initial_state, pack_params
 from coopsteer.sim.step import step
-
-CONDITION_SEED = {"none": 0, "gain_tuned": 1, "tlc": 2}
 
 
 @jit
@@ -97,7 +96,7 @@ def advance(state, params, traffic, rings, delay, noise, sensor, n_steps):
 def trial_seed(seed: int, participant: str, scenario: str, condition: str) -> np.random.SeedSequence:
     """The seed sequence of one trial, derived from the study seed and the trial's identity."""
     words = tuple(ord(c) for c in f"{participant}|{scenario}")
-    return np.random.SeedSequence(seed, spawn_key=(CONDITION_SEED.get(condition, 9), *words))
+    return np.random.SeedSequence(seed, spawn_key=(CONDITION_CODES[condition], *words))
 
 
 @dataclass

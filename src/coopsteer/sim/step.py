@@ -15,6 +15,7 @@ perception delay line; ``noise`` standard normals at the driver rate (wander, mo
 import math
 
 from coopsteer._jit import jit
+from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.gain import gain_value
 from coopsteer.assist.lane_change import intent_switch
 from coopsteer.assist.lkas import limit, lkas_torque, preview_error
@@ -34,9 +35,9 @@ from coopsteer.model.road import lane_center, lane_of
 from coopsteer.model.steering import contact_torque, integrate_wheel, wheel_acceleration
 from coopsteer.model.vehicle import aligning_torque, integrate_vehicle, tyre_forces
 from coopsteer.scenario.traffic import HOST_LENGTH_M, VEHICLE_WIDTH_M, vehicle_x
+from coopsteer.sim.params import HAND_TORQUE, MEASURED_WHEEL, VIRTUAL
 
-NONE, GAIN_TUNED, TLC = 0, 1, 2
-VIRTUAL, HAND_TORQUE, MEASURED_WHEEL = 0, 1, 2
+NONE, GAIN_TUNED, TLC = (CONDITION_CODES[c] for c in ("none", "gain_tuned", "tlc"))
 PASSED_MARGIN_M = 10.0
 
 

@@ -62,15 +62,6 @@ class LogError(ValueError):
     """A log file or table does not follow the schema."""
 
 
-def empty_log(n_rows: int) -> np.ndarray:
-    """A structured array of ``n_rows`` log rows (all NaN / 0), in the declared schema."""
-    log = np.zeros(n_rows, dtype=LOG_DTYPE)
-    for name, kind, _, _ in COLUMNS:
-        if kind == "f8":
-            log[name] = np.nan
-    return log
-
-
 def to_frame(log: np.ndarray) -> pd.DataFrame:
     """The structured log array as a DataFrame with the schema's columns."""
     return pd.DataFrame({name: log[name] for name in NAMES})

@@ -15,8 +15,9 @@ def test_deadlines_are_absolute_even_after_a_late_start():
     t0 = clock.start()
     time.sleep(0.01)  # ten periods lost
     deadlines = [clock.wait()[0] for _ in range(12)]
-    np.testing.assert_allclose(np.diff(deadlines), 1e-3, rtol=0, atol=1e-12)
-    assert deadlines[0] == t0
+    # deadline k is t0 + k * period exactly: no drift however late the ticks are (comparing
+    # differences of deadlines to 1e-3 instead fails by round-off once perf_counter is large)
+    assert deadlines == [t0 + k * 1e-3 for k in range(12)]
 
 
 def test_wait_never_returns_before_its_deadline():

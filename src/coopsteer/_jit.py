@@ -1,10 +1,43 @@
-"""The one numba decorator used for every hot-path function.
+"""The one numba decorator used for every hot-path function, and :func:`borrowed`.
 
 ``cache=True`` keeps the machine code on disk, so a second process pays no compilation;
 ``nogil=True`` lets the real-time loop run the step on its own thread. Setting the
 environment variable ``NUMBA_DISABLE_JIT=1`` runs the very same code as plain Python.
+
+numba counts references to every array with an atomic add and subtract each time a
+(non-inlined) compiled function binds one to a name. The step takes five arrays and is
+called a million times per simulated minute and a half: those atomic operations were a third
+of its time. The entry points (``simulate``, ``advance``) therefore hand the step
+:func:`borrowed` views, which carry no reference count. That is safe because the Python
+caller holds the arrays for the whole call and the compiled code keeps none of them after it
+returns.
 """
 
-from numba import njit
+from numba import config, njit, types
+from numba.extending import intrinsic
 
 jit = njit(cache=True, nogil=True, error_model="numpy")
+
+
+@intrinsic
+def _borrowed(typingctx, arr):
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        view = context.make_array(arr)(context, builder, value=args[0])
+        out = context.make_array(arr)(context, builder)  # meminfo and parent stay null
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(out, name, getattr(view, name))
+        return out._getvalue()
+
+    return arr(arr), codegen
+
+
+def _same(arr):
+    return arr
+
+
+#: ``borrowed(a)``: array ``a`` (same data, shape, strides) without a reference count, for
+#: passing down a hot loop; only valid while the caller holds ``a``. Plain Python: ``a`` itself.
+borrowed = _same if config.DISABLE_JIT else _borrowed

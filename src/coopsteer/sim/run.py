@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from coopsteer import __version__
-from coopsteer._jit import jit
+from coopsteer._jit import borrowed, jit
 from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.tlc import approaching_marker
 from coopsteer.config import Settings
@@ -64,6 +64,12 @@ def write_row(log, i, s, p):
 
 
 @jit
+def borrow(traffic, rings, delay, noise, sensor):
+    """The step's arrays as :func:`coopsteer._jit.borrowed` views (no reference counting)."""
+    return borrowed(traffic), borrowed(rings), borrowed(delay), borrowed(noise), borrowed(sensor)
+
+
+@jit
 def simulate(state, params, traffic, rings, delay, noise, sensor, log):
     """Run the step until the scenario ends or ``max_steps``; log every ``log_every`` steps.
 
@@ -71,6 +77,8 @@ def simulate(state, params, traffic, rings, delay, noise, sensor, log):
     """
     s = state[0]
     p = params[0]
+    traffic, rings, delay, noise, sensor = borrow(traffic, rings, delay, noise, sensor)
+    log = borrowed(log)
     n = 0
     write_row(log, n, s, p)
     n += 1
@@ -89,6 +97,7 @@ def advance(state, params, traffic, rings, delay, noise, sensor, n_steps):
     """Advance by ``n_steps`` steps without logging (the real-time loop calls it with 1)."""
     s = state[0]
     p = params[0]
+    traffic, rings, delay, noise, sensor = borrow(traffic, rings, delay, noise, sensor)
     for _ in range(n_steps):
         step(s, p, traffic, rings, delay, noise, sensor)
 
@@ -184,7 +193,7 @@ def records(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
 def run_trial(trial: Trial) -> TrialResult:
     """Simulate ``trial`` to its end through the compiled step."""
     p = trial.params[0]
-    log = np.zeros(int(p["max_steps"]) // int(p["log_every"]) + 2, dtype=LOG_DTYPE)
+    log = np.empty(int(p["max_steps"]) // int(p["log_every"]) + 2, dtype=LOG_DTYPE)
     state, params, traffic, rec_log = records(trial.state, trial.params, trial.traffic, log)
     n = simulate(state, params, traffic, trial.rings, trial.delay, trial.noise, trial.sensor, rec_log)
     s = trial.state[0]
@@ -196,7 +205,7 @@ def run_trial(trial: Trial) -> TrialResult:
         lane_changes=int(s["lane_changes"]),
         steps=int(s["k"]),
     )
-    return TrialResult(log[:n].copy(), meta)
+    return TrialResult(log[:n], meta)
 
 
 def run_batch(trials: list[Trial]) -> list[TrialResult]:

@@ -21,7 +21,7 @@ from coopsteer.config import Settings
 from coopsteer.driver.population import sample
 from coopsteer.scenario import load_scenario
 from coopsteer.sim import step as step_module
-from coopsteer.sim.run import Trial
+from coopsteer.sim.run import Trial, borrow
 
 REMOVED = {
     "full": None,
@@ -52,6 +52,7 @@ def time_step(step, n: int = 100_000) -> float:
     @numba.njit
     def advance(state, params, traffic, rings, delay, noise, sensor, n):
         s, p = state[0], params[0]
+        traffic, rings, delay, noise, sensor = borrow(traffic, rings, delay, noise, sensor)
         for _ in range(n):
             step(s, p, traffic, rings, delay, noise, sensor)
 

@@ -1,4 +1,4 @@
-"""The one numba decorator used for every hot-path function, and :func:`borrowed`.
+"""The numba decorators of every hot-path function, and :func:`borrowed`.
 
 ``cache=True`` keeps the machine code on disk, so a second process pays no compilation;
 ``nogil=True`` lets the real-time loop run the step on its own thread. Setting the
@@ -17,6 +17,10 @@ from numba import config, njit, types
 from numba.extending import intrinsic
 
 jit = njit(cache=True, nogil=True, error_model="numpy")
+
+#: The same, inlined into each caller by numba: for the closed-loop step, whose call with its
+#: five arrays (seven words each) would otherwise cost as much as a third of the step itself.
+jit_inline = njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
 @intrinsic

@@ -14,7 +14,7 @@ perception delay line; ``noise`` standard normals at the driver rate (wander, mo
 
 import math
 
-from coopsteer._jit import jit
+from coopsteer._jit import jit, jit_inline
 from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.gain import gain_value
 from coopsteer.assist.lane_change import intent_switch
@@ -232,7 +232,7 @@ def integrate_vehicle_state(s, p):
     s.x, s.y, s.psi, s.vy, s.r, s.ydot = integrate_vehicle(s.x, s.y, s.psi, s.vy, s.r, f_yf, f_yr, p, p.dt)
 
 
-@jit
+@jit_inline
 def step(s, p, traffic, rings, delay, noise, sensor):
     """Advance the closed loop by one step ``p.dt`` (Fig. 1 of the paper)."""
     # counters instead of an integer division per step

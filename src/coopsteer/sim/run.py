@@ -191,7 +191,11 @@ def records(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def run_trial(trial: Trial) -> TrialResult:
-    """Simulate ``trial`` to its end through the compiled step."""
+    """Simulate ``trial`` to its end through the compiled step.
+
+    The log is the first ``n`` rows of a buffer sized for ``max_steps``; the rows after them are
+    never written, so the operating system never backs them with memory.
+    """
     p = trial.params[0]
     log = np.empty(int(p["max_steps"]) // int(p["log_every"]) + 2, dtype=LOG_DTYPE)
     state, params, traffic, rec_log = records(trial.state, trial.params, trial.traffic, log)

@@ -6,13 +6,14 @@ Run by hand: ``.venv/bin/python benchmarks/bench_closed_loop.py``. Reports
   second process with the cache pays (almost) nothing;
 * steps per second per core over a batch of Scenario B trials, warm, in this process;
 * the wall time of one Scenario B trial (about 450 s of driving), warm;
-* the first 30 s of that trial through the uncompiled step (``NUMBA_DISABLE_JIT=1``, in a
-  subprocess) and through the compiled one, as a ratio (the whole trial uncompiled would take
-  about five minutes).
+* that trial through the uncompiled step (``NUMBA_DISABLE_JIT=1``, in a subprocess) and
+  through the compiled one, as a ratio. Uncompiled, the whole trial takes about five minutes;
+  ``--uncompiled-s 30`` compares its first 30 s instead.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -47,7 +48,7 @@ def subprocess_trial(env_extra: dict, duration_s: float = 800.0) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def main() -> None:
+def main(uncompiled_s: float | None = None) -> None:
     with tempfile.TemporaryDirectory() as cache:
         cold = subprocess_trial({"NUMBA_CACHE_DIR": cache})
         warm_proc = subprocess_trial({"NUMBA_CACHE_DIR": cache})
@@ -88,16 +89,27 @@ def main() -> None:
         f"in {one_s * 1e3:.0f} ms"
     )
 
-    short = Trial(Settings(), sample(1, 2015)[0], scen, 2015, duration_s=30.0)
-    t0 = time.perf_counter()
-    run_trial(short)
-    short_s = time.perf_counter() - t0
-    py = subprocess_trial({"NUMBA_DISABLE_JIT": "1"}, 30.0)
+    if uncompiled_s is None:  # the very same trial, to its end
+        py = subprocess_trial({"NUMBA_DISABLE_JIT": "1"})
+        compiled_s, what = one_s, f"the same trial ({py['steps']:,} steps)"
+    else:
+        short = Trial(Settings(), sample(1, 2015)[0], scen, 2015, duration_s=uncompiled_s)
+        t0 = time.perf_counter()
+        run_trial(short)
+        compiled_s = time.perf_counter() - t0
+        py = subprocess_trial({"NUMBA_DISABLE_JIT": "1"}, uncompiled_s)
+        what = f"its first {uncompiled_s:g} s"
     print(
-        f"first 30 s of it: compiled {short_s * 1e3:.1f} ms, uncompiled {py['trial_s']:.1f} s "
-        f"-> compiled is {py['trial_s'] / short_s:.0f}x faster"
+        f"{what}: compiled {compiled_s * 1e3:.1f} ms, uncompiled {py['trial_s']:.1f} s "
+        f"-> compiled is {py['trial_s'] / compiled_s:.0f}x faster"
     )
 
-
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--uncompiled-s",
+        type=float,
+        default=None,
+        help="run only the first S seconds of the trial uncompiled (default: the whole trial, ~5 min)",
+    )
+    main(parser.parse_args().uncompiled_s)

@@ -153,7 +153,6 @@ class HapticLoop:
         )
         width, side, n_lanes = self.lane_width, self.side, self.n_lanes
         lane = self.lane = lane_of(float(s["y"]), width, side, n_lanes)
-        virtual = device.hand_source == VIRTUAL
         allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
         self.granted = tune_thread(
             self.cfg.realtime_priority, self.cfg.priority, self.cfg.cpu if self.cfg.pin_cpu else None
@@ -192,9 +191,7 @@ class HapticLoop:
                     if now_lane != lane:
                         self.lane_changes += 1
                         lane = self.lane = now_lane
-                # a person is done once back in the travel lane (the step's own test is the virtual
-                # driver's lane, which a person does not have)
-                if stop_on_done and s["done"] and (virtual or lane == 0):
+                if stop_on_done and s["done"]:
                     self.request_stop(DONE)
                 elif k >= max_steps:
                     self.request_stop(DURATION)
@@ -398,7 +395,7 @@ def run_drive(
     fault = loop.fault
     end_reason = fault.kind if fault is not None else (loop.end_reason or DURATION)
     update = {
-        "completed": bool(s["done"]) and (device.hand_source == VIRTUAL or loop.lane == 0),
+        "completed": bool(s["done"]),
         "duration_s": float(s["t"]),
         "steps": int(s["k"]),
         "collisions": int(s["n_collisions"]),

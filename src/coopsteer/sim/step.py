@@ -43,7 +43,11 @@ PASSED_MARGIN_M = 10.0
 
 @jit
 def perceive_traffic(s, p, traffic):
-    """Gaps to the other vehicles at time t, collisions, and whether all have been passed."""
+    """Gaps to the other vehicles at time t, collisions, and whether the scenario is done.
+
+    Done (``s.done = 1``): every vehicle is more than ``PASSED_MARGIN_M`` behind, and the host has
+    been home — back in the travel lane — for ``p.settle_s``.
+    """
     host_lane = lane_of(s.y, p.lane_width, p.side, p.n_lanes)
     back_lane = s.drv_lane - 1
     s.gap_ahead = math.nan
@@ -77,7 +81,8 @@ def perceive_traffic(s, p, traffic):
             else:
                 s.ret_ahead = min(s.ret_ahead, dx)
     s.n_collisions += s.collision
-    home = s.mode == KEEP and s.drv_lane == 0
+    # home: the virtual driver has finished its manoeuvres; a person's vehicle is in the travel lane
+    home = (s.mode == KEEP and s.drv_lane == 0) if p.hand_source == VIRTUAL else host_lane == 0
     if home and last_dx < -PASSED_MARGIN_M:
         if s.passed_t != s.passed_t:
             s.passed_t = s.t

@@ -221,6 +221,22 @@ def test_false_target_switches():
     assert metrics(frame, params=horizon).false_target_switches.iloc[0] == 2
 
 
+def test_target_followed_is_the_share_of_lane_changes_the_target_moved_with():
+    frame = _with_extras(lane_change_log(dt=0.01, duration_s=40.0))
+    t = frame.t.to_numpy()
+    assert np.isnan(_one(frame.drop(columns="y_d")).target_followed)
+    frame["y_d"] = np.where((t >= 11.0) & (t < 26.0), -3.0, 0.0)  # follows both lane changes
+    assert _one(frame).target_followed == 1.0
+    frame["y_d"] = np.where(t >= 11.0, -3.0, 0.0)  # follows the change out, not the one back
+    assert _one(frame).target_followed == 0.5
+    frame["y_d"] = 0.0  # never leaves the travel lane: it does not follow the return either
+    assert _one(frame).target_followed == 0.0
+    frame["y_d"] = np.where((t >= 11.0) & (t < 11.5), -3.0, 0.0)  # switches, then falls back
+    assert _one(frame).target_followed == 0.0
+    frame["y_d"] = np.where((t >= 5.0) & (t < 26.0), -3.0, 0.0)  # out before the driver started
+    assert _one(frame).target_followed == 0.5
+
+
 def test_min_tlc_is_taken_in_straight_regions_only():
     frame = _with_extras(lane_change_log(dt=0.01))
     t = frame.t.to_numpy()

@@ -35,3 +35,6 @@ def test_sweep_writes_one_study_per_value_and_the_combined_table(tmp_path):
         "assist.k0_nm_per_m")["mean"]
     assert rms[0.5] < rms[0.0]
     assert rms[0.0] == pytest.approx(none[0.0], rel=0.35)
+    followed = saved[(saved["metric"] == "target_followed") & (saved["condition"] == "gain_tuned")]
+    # the target switch needs the assist's torque to be resisted: with K0 = 0 it never comes
+    assert followed.set_index("assist.k0_nm_per_m")["mean"].to_dict() == {0.0: 0.0, 0.5: 1.0}

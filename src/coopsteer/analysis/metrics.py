@@ -36,6 +36,7 @@ METRIC_UNITS: dict[str, str] = {
     "lc_duration": "s",
     "n_lane_changes": "-",
     "false_target_switches": "-",
+    "target_followed": "-",
     "min_tlc": "s",
     "n_marker_excursions": "-",
 }
@@ -183,6 +184,26 @@ def false_target_switches(
     return float(count)
 
 
+def target_followed(y_d: np.ndarray | None, seg: Segmentation, geom: LaneGeometry) -> float:
+    """Share of the lane changes in which the assist's target moved with the driver [-].
+
+    A lane change is followed when the target lane — the lane whose centre is nearest to ``y_d``,
+    as for :func:`false_target_switches` — is the lane left at the first sample of its region and
+    the lane entered at the last. This is the paper's claim for the gain-tuned system, that the
+    target follows the driver into the other lane (Eqs. 13-14), as a number. NaN without ``y_d``
+    or without lane changes.
+    """
+    if y_d is None or not seg.lane_changes:
+        return float("nan")
+    target = np.round(geom.sign * y_d / geom.lane_width_m)  # 0 travel lane, 1 overtaking lane
+    entered = {"travel": 0, "overtaking": 1}
+    followed = [
+        target[lc.i_start] == 1 - entered[lc.to_lane] and target[lc.i_stop - 1] == entered[lc.to_lane]
+        for lc in seg.lane_changes
+    ]
+    return float(np.mean(followed))
+
+
 def _per_lane_change(total: float, n_lc: int) -> float:
     return total / n_lc if n_lc else float("nan")
 
@@ -211,6 +232,7 @@ def _extras(cols: dict[str, np.ndarray], seg: Segmentation, geom: LaneGeometry, 
         "false_target_switches": false_target_switches(
             cols["y"], _usable(cols, "y_d"), dt, geom, p.target_horizon_s
         ),
+        "target_followed": target_followed(_usable(cols, "y_d"), seg, geom),
         "min_tlc": float(np.min(straight_tlc)) if straight_tlc.size else float("nan"),
         "n_marker_excursions": len(seg.excursions),
     }

@@ -30,31 +30,22 @@ from coopsteer.study.table import paper_scenario_a, table2
 MISSED_SWITCH_WEIGHT = 20.0
 
 
-def followed_share(frame: pd.DataFrame, lane_changes: int) -> float:
-    """Share of a gain-tuned trial's lane changes that the assist's target followed (<= 1)."""
-    if lane_changes == 0:
-        return 1.0
-    switches = int(np.count_nonzero(np.diff(frame["y_d"].to_numpy()) != 0))
-    return min(switches, lane_changes) / lane_changes
-
-
 def simulate_a(settings: Settings, n: int, seed: int) -> tuple[pd.DataFrame, float]:
-    """Per-trial metrics of Scenario A, all conditions, for ``n`` participants; and the share of
-    gain-tuned lane changes whose target switched."""
+    """Per-trial metrics of Scenario A, all conditions, for ``n`` participants; and the mean share of
+    gain-tuned lane changes the target followed (``target_followed``; 1 for a trial without any)."""
     scenario = load_scenario("A")
-    rows, followed = [], []
+    rows = []
     for person in sample(n, seed, settings.driver):
         for cond in CONDITIONS:
             result = run_trial(Trial(settings.with_condition(cond), person, scenario, seed))
-            frame = result.to_pandas()
-            row = metrics(frame)
+            row = metrics(result.to_pandas())
             row.insert(0, "scenario", "A")
             row.insert(1, "participant", person.id)
             row.insert(2, "condition", cond)
             rows.append(row)
-            if cond == "gain_tuned":
-                followed.append(followed_share(frame, result.meta["lane_changes"]))
-    return pd.concat(rows, ignore_index=True), float(np.mean(followed))
+    per_trial = pd.concat(rows, ignore_index=True)
+    followed = per_trial.loc[per_trial["condition"] == "gain_tuned", "target_followed"]
+    return per_trial, float(followed.fillna(1.0).mean())
 
 
 def loss(

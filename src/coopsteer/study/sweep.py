@@ -2,8 +2,9 @@
 
 ``coopsteer sweep --set estimator.window_s=0.25,0.5,1,2 --out DIR`` runs one study folder per
 value (``DIR/estimator.window_s=0.5/`` ...), each complete and resumable, and writes
-``DIR/sweep.csv`` (Table 2 rows with the swept value, plus the share of gain-tuned lane changes
-that the target switch followed) and one figure per paper metric against the value.
+``DIR/sweep.csv`` (every Table 2 row with the swept value, among them ``target_followed``, the
+share of lane changes the assist's target followed) and one figure per paper metric against the
+value.
 """
 
 from __future__ import annotations
@@ -71,37 +72,13 @@ def run_sweep(
         folder = out / f"{key}={value:g}" if isinstance(value, float) else out / f"{key}={value}"
         run_study(folder, plan, workers=workers)
         build_outputs(folder)
-        table = pd.concat([pd.read_csv(folder / "table2.csv"), switch_rows(folder)], ignore_index=True)
+        table = pd.read_csv(folder / "table2.csv")
         table.insert(0, key, value)
         rows.append(table)
     combined = pd.concat(rows, ignore_index=True)
     combined.to_csv(out / "sweep.csv", index=False)
     plot_sweep(combined, key, out)
     return combined
-
-
-def switch_rows(folder: Path) -> pd.DataFrame:
-    """Share of the driver's lane changes that the gain-tuned target switch followed, per scenario."""
-    from coopsteer.sim.log import read_parquet
-    from coopsteer.study.calibrate import followed_share
-
-    shares: dict[str, list[float]] = {}
-    for path in sorted((folder / "logs").glob("*-gain_tuned.parquet")):
-        frame, meta = read_parquet(path)
-        shares.setdefault(meta["scenario"], []).append(followed_share(frame, meta["lane_changes"]))
-    rows = [
-        {
-            "scenario": scen,
-            "condition": "gain_tuned",
-            "metric": "switch_followed",
-            "unit": "-",
-            "mean": pd.Series(v).mean(),
-            "sd": pd.Series(v).std(ddof=1),
-            "n": len(v),
-        }
-        for scen, v in shares.items()
-    ]
-    return pd.DataFrame(rows)
 
 
 def plot_sweep(table: pd.DataFrame, key: str, out: Path) -> None:

@@ -114,7 +114,10 @@ class Distribution(_Frozen):
     @model_validator(mode="after")
     def _ordered(self) -> Distribution:
         if not self.low <= self.mean <= self.high:
-            raise ValueError(f"needs low <= mean <= high, got {self.low}, {self.mean}, {self.high}")
+            raise ValueError(
+                f"needs low <= mean <= high, got {self.low}, {self.mean}, {self.high} "
+                "(give low and high in the same table to move the bounds)"
+            )
         return self
 
 
@@ -125,8 +128,21 @@ def _dist(mean: float, sd: float, low: float, high: float):
 class DriverPopulationConfig(_Frozen):
     """Distributions of the virtual participants' parameters (``docs/driver-model.md``).
 
-    The defaults are the Scenario A calibration of ``docs/calibration.md``.
+    The defaults are the Scenario A calibration of ``docs/calibration.md``. A table may give only
+    some of ``mean, sd, low, high``; the others keep their defaults.
     """
+
+    @model_validator(mode="before")
+    @classmethod
+    def _fill_partial(cls, data):
+        if not isinstance(data, dict):
+            return data
+        filled = dict(data)
+        for name, value in data.items():
+            if name in cls.model_fields and isinstance(value, dict):
+                default = cls.model_fields[name].get_default(call_default_factory=True)
+                filled[name] = {**default.model_dump(), **value}
+        return filled
 
     preview_s: Distribution = _dist(1.2, 0.1, 0.8, 2.0)
     delay_s: Distribution = _dist(0.2, 0.02, 0.1, 0.35)

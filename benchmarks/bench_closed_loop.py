@@ -4,7 +4,8 @@ Run by hand: ``.venv/bin/python benchmarks/bench_closed_loop.py``. Reports
 
 * what the first process pays to compile (a fresh numba cache in a subprocess), and that a
   second process with the cache pays (almost) nothing;
-* steps per second per core over a batch of Scenario B trials, warm, in this process;
+* steps per second per core over a batch of Scenario B trials, warm, in this process, on one
+  thread and on one thread per core;
 * the wall time of one Scenario B trial (about 450 s of driving), warm;
 * that trial through the uncompiled step (``NUMBA_DISABLE_JIT=1``, in a subprocess) and
   through the compiled one, as a ratio. Uncompiled, the whole trial takes about five minutes;
@@ -63,22 +64,25 @@ def main(uncompiled_s: float | None = None) -> None:
     scen = load_scenario("B")
     people = sample(10, 2015)
     run_trial(Trial(Settings(), people[0], scen, 1))  # warm up
-    rates = []
-    for _ in range(3):  # the host steals CPU time now and then: report the best and the median of three
-        trials = [
-            Trial(Settings().with_condition(c), p, scen, 7)
-            for p in people
-            for c in ("none", "gain_tuned", "tlc")
-        ]
-        t0 = time.perf_counter()
-        results = run_batch(trials)
-        batch_s = time.perf_counter() - t0
-        steps = sum(r.meta["steps"] for r in results)
-        rates.append(steps / batch_s / 1e6)
-    print(
-        f"batch of {len(trials)} B trials, {steps:,} steps: best {max(rates):.2f}, "
-        f"median {sorted(rates)[1]:.2f} M steps/s"
-    )
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    for threads in sorted({1, cores}):
+        rates = []
+        for _ in range(3):  # the host steals CPU time now and then: the best and median of three
+            trials = [
+                Trial(Settings().with_condition(c), p, scen, 7)
+                for p in people
+                for c in ("none", "gain_tuned", "tlc")
+            ]
+            t0 = time.perf_counter()
+            results = run_batch(trials, threads=threads)
+            batch_s = time.perf_counter() - t0
+            steps = sum(r.meta["steps"] for r in results)
+            rates.append(steps / batch_s / 1e6)
+        print(
+            f"batch of {len(trials)} B trials, {steps:,} steps, {threads} thread(s): best "
+            f"{max(rates):.2f}, median {sorted(rates)[1]:.2f} M steps/s "
+            f"({max(rates) / threads:.2f} per core)"
+        )
 
     trial = Trial(Settings(), sample(1, 2015)[0], scen, 2015)
     t0 = time.perf_counter()

@@ -7,6 +7,7 @@ returns a :class:`TrialResult` with ``.to_pandas()``, ``.plot()`` and ``.save()`
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -212,6 +213,18 @@ def run_trial(trial: Trial) -> TrialResult:
     return TrialResult(log[:n], meta)
 
 
-def run_batch(trials: list[Trial]) -> list[TrialResult]:
-    """Simulate several trials, one after the other, in this process."""
-    return [run_trial(t) for t in trials]
+def run_batch(trials: list[Trial], threads: int = 1) -> list[TrialResult]:
+    """Simulate several trials in this process; results in the order of ``trials``.
+
+    With ``threads`` > 1 the trials run on that many threads at once (the compiled loop releases
+    the GIL, so they use as many cores). Each trial owns its state and buffers, so a batch must
+    not hold the same :class:`Trial` twice; a trial's result does not depend on ``threads``.
+    """
+    if threads < 1:
+        raise ValueError(f"threads = {threads}; give 1 or more")
+    if len({id(t) for t in trials}) != len(trials):
+        raise ValueError("the batch holds one Trial more than once; build a Trial per run")
+    if threads == 1:
+        return [run_trial(t) for t in trials]
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        return list(pool.map(run_trial, trials))

@@ -28,6 +28,7 @@ bench: $(STAMP)
 # numba's disk cache does not notice a change in a function another one calls: after editing
 # src/, clear it (CI and fresh clones start without one)
 clean-cache:
+	rm -rf "$${NUMBA_CACHE_DIR:-$${XDG_CACHE_HOME:-$$HOME/.cache}/coopsteer}"/numba-*
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-cache

@@ -13,8 +13,39 @@ caller holds the arrays for the whole call and the compiled code keeps none of t
 returns.
 """
 
+import hashlib
+import os
+from pathlib import Path
+
 from numba import config, njit, types
 from numba.extending import intrinsic
+
+
+def cache_dir(package: Path, base: str) -> str:
+    """The numba cache folder under ``base`` for this exact source of the compiled code.
+
+    numba checks only the time stamp of a function's own file, so a changed callee in another
+    file (or the step inlined into ``sim/run.py``) would run stale machine code. The folder's
+    name is a hash of every module of ``package`` that imports from this one — all compiled
+    code does — so an edit to any of them compiles afresh, and going back finds the old cache.
+    """
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        text = path.read_bytes()
+        if path.name == "_jit.py" or b"_jit import" in text:
+            digest.update(path.relative_to(package).as_posix().encode() + b"\0" + text)
+    return os.path.join(base, f"numba-{digest.hexdigest()[:16]}")
+
+
+def _cache_base() -> str:
+    """``NUMBA_CACHE_DIR`` when set, else the user's cache folder (``$XDG_CACHE_HOME/coopsteer``)."""
+    if config.CACHE_DIR:
+        return config.CACHE_DIR
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return os.path.join(xdg or os.path.join(os.path.expanduser("~"), ".cache"), "coopsteer")
+
+
+config.CACHE_DIR = cache_dir(Path(__file__).parent, _cache_base())
 
 jit = njit(cache=True, nogil=True, error_model="numpy")
 

@@ -86,7 +86,7 @@ def test_tlc_switches_only_below_the_threshold(trials):
         switch_rows = np.flatnonzero(np.diff(frame["y_d"].to_numpy()) != 0) + 1
         assert switch_rows.size >= LANE_CHANGES[scen]
         assert (frame["tlc"].to_numpy()[switch_rows] < 1.5).all()
-        assert (frame["K"].iloc[1:] == 0.5).all()
+        assert (frame["K"] == 0.5).all()  # from the first row on
 
 
 def test_a_seed_reproduces_a_trial_and_another_seed_does_not():

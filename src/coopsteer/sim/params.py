@@ -291,9 +291,15 @@ def pack_params(
     return rec
 
 
-def initial_state() -> np.ndarray:
-    """The state record at t = 0: centred in the travel lane, wheel straight, nothing felt yet."""
+def initial_state(params: np.ndarray | None = None) -> np.ndarray:
+    """The state record at t = 0: centred in the travel lane, wheel straight, nothing felt yet.
+
+    With the trial's ``params``, the gain is the assist's own from the first logged row (K0; 0
+    for no assist) rather than 0 until the first step.
+    """
     s = np.zeros(1, dtype=STATE_DTYPE)
+    if params is not None and params[0]["condition"] != CONDITION_CODES["none"]:
+        s[0]["K"] = params[0]["k0"]
     for name in (
         "tau_motor",
         "gap_ahead",

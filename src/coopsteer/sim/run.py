@@ -133,7 +133,7 @@ class Trial:
             self.settings, self.participant, self.scenario, self.hand_source, self.duration_s
         )
         p = self.params[0]
-        self.state = initial_state()
+        self.state = initial_state(self.params)
         self.traffic = self.scenario.traffic_array(self.settings.road.n_lanes)
         self.rings = window_rings(3, int(p["n_window"]))
         self.delay = np.zeros((int(p["d_delay_n"]) + 1, 2))

@@ -116,3 +116,21 @@ def test_metrics_on_own_csv_logs_and_their_errors(tmp_path):
 def test_study_refuses_bad_counts(tmp_path):
     assert_user_error(invoke("study", "--out", tmp_path / "s", "--participants", 0), "--participants")
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (("run", "--seed", -1), ("seed -1", "0 or more")),
+        (("study", "--seed", -1), ("seed -1",)),
+        (("study", "--scenarios", "A,X"), ("no scenario 'X'",)),
+        (("sweep", "--set", "assist.k0_nm_per_m=0.5", "--seed", -2), ("seed -2",)),
+        (("calibrate", "--participants", 0), ("--participants 0",)),
+        (("calibrate", "--evals", -1), ("--evals -1",)),
+    ],
+)
+def test_a_bad_seed_scenario_or_count_is_refused_before_anything_is_written(tmp_path, args, words):
+    out = tmp_path / "out"
+    extra = ("--out", out) if args[0] in ("run", "study", "sweep") else ()
+    assert_user_error(invoke(*args, *extra), *words)
+    assert not out.exists()

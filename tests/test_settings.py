@@ -208,3 +208,14 @@ def test_a_partial_distribution_is_still_checked(tmp_path):
     path.write_text("[driver.lc_duration_s]\nmeen = 4.5\n")
     with pytest.raises(ConfigError, match="unknown setting 'driver.lc_duration_s.meen'"):
         load_config(path)
+
+
+def test_check_seed_takes_whole_numbers_from_zero():
+    import numpy as np
+
+    from coopsteer.config import check_seed
+
+    assert check_seed(0) == 0 and check_seed(np.int64(7)) == 7
+    for bad in (-1, 1.5, "3", True, None):
+        with pytest.raises(ConfigError, match="0 or more"):
+            check_seed(bad)

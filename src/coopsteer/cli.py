@@ -203,6 +203,10 @@ def calibrate(
     from coopsteer.study.calibrate import calibrate as fit
     from coopsteer.study.calibrate import current_value, evaluate
 
+    if participants < 1:
+        raise UserError(f"--participants {participants} must be 1 or more")
+    if evals < 0:
+        raise UserError(f"--evals {evals} must be 0 (score only) or more")
     settings = settings_from(config)
     names = list(param or CALIBRATED)
     for name in names:

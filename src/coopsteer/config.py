@@ -12,6 +12,7 @@ import tomllib
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 Condition = Literal["none", "gain_tuned", "tlc"]
@@ -207,6 +208,13 @@ def _describe(err: ValidationError) -> str:
     allowed = f" (allowed: {bounds})" if bounds else ""
     msg = first["msg"].removeprefix("Value error, ")
     return f"setting '{where}' = {value!r} is invalid: {msg}{allowed}"
+
+
+def check_seed(seed) -> int:
+    """``seed`` if it is a whole number >= 0 (what NumPy's seed sequences take), else ConfigError."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ConfigError(f"seed {seed!r} is invalid: use a whole number 0 or more")
+    return int(seed)
 
 
 def settings_from_dict(data: dict, model: type[BaseModel] = Settings):

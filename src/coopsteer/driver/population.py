@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 from scipy.stats import truncnorm
 
-from coopsteer.config import DriverPopulationConfig
+from coopsteer.config import ConfigError, DriverPopulationConfig, check_seed
 
 
 @dataclass(frozen=True)
@@ -76,7 +76,8 @@ def sample(n: int, seed: int, population: DriverPopulationConfig | None = None) 
     Participant i is the same for every n >= i + 1: each has its own random stream.
     """
     if n < 1:
-        raise ValueError(f"n = {n}: a population needs at least one participant")
+        raise ConfigError(f"n = {n}: a population needs at least one participant")
+    seed = check_seed(seed)
     population = population or DriverPopulationConfig()
     out = []
     for i in range(n):

@@ -19,7 +19,7 @@ from coopsteer import __version__
 from coopsteer._jit import borrowed, jit
 from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.tlc import approaching_marker
-from coopsteer.config import Settings
+from coopsteer.config import Settings, check_seed
 from coopsteer.driver.population import Participant
 from coopsteer.estimation.cooperative import window_rings
 from coopsteer.scenario.traffic import Scenario
@@ -106,7 +106,7 @@ def advance(state, params, traffic, rings, delay, noise, sensor, n_steps):
 def trial_seed(seed: int, participant: str, scenario: str, condition: str) -> np.random.SeedSequence:
     """The seed sequence of one trial, derived from the study seed and the trial's identity."""
     words = tuple(ord(c) for c in f"{participant}|{scenario}")
-    return np.random.SeedSequence(seed, spawn_key=(CONDITION_CODES[condition], *words))
+    return np.random.SeedSequence(check_seed(seed), spawn_key=(CONDITION_CODES[condition], *words))
 
 
 @dataclass

@@ -16,7 +16,7 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from coopsteer import __version__
-from coopsteer.config import ConfigError, Settings
+from coopsteer.config import ConfigError, Settings, check_seed
 from coopsteer.driver.population import Participant, sample
 from coopsteer.scenario.traffic import load_scenario
 from coopsteer.sim.log import read_parquet
@@ -34,6 +34,16 @@ class StudyPlan:
     scenarios: tuple[str, ...] = ("A", "B")
     n_participants: int = 5
     seed: int = 2015
+
+    def __post_init__(self) -> None:
+        """Check the plan before anything is written: seed, participant count, every scenario."""
+        check_seed(self.seed)
+        if self.n_participants < 1:
+            raise ConfigError(f"a study needs at least one participant, not {self.n_participants}")
+        if not self.scenarios:
+            raise ConfigError("a study needs at least one scenario")
+        for name in self.scenarios:
+            load_scenario(name)
 
     def participants(self) -> list[Participant]:
         return sample(self.n_participants, self.seed, self.settings.driver)

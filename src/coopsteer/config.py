@@ -203,6 +203,8 @@ def _describe(err: ValidationError) -> str:
     kind = first["type"]
     if kind == "extra_forbidden":
         return f"unknown setting '{where}' (value {value!r}); remove it or check the spelling"
+    if kind == "missing":
+        return f"missing setting '{where}'; add it"
     ctx = first.get("ctx") or {}
     bounds = ", ".join(f"{k} {v}" for k, v in ctx.items() if k in ("gt", "ge", "lt", "le"))
     allowed = f" (allowed: {bounds})" if bounds else ""

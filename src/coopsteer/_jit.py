@@ -45,13 +45,32 @@ def _cache_base() -> str:
     return os.path.join(xdg or os.path.join(os.path.expanduser("~"), ".cache"), "coopsteer")
 
 
-config.CACHE_DIR = cache_dir(Path(__file__).parent, _cache_base())
+_CACHE_DIR = cache_dir(Path(__file__).parent, _cache_base())
 
-jit = njit(cache=True, nogil=True, error_model="numpy")
+
+def _compiler(**options):
+    """An ``njit`` decorator whose functions cache in ``_CACHE_DIR``.
+
+    numba fixes a function's cache folder when it is decorated, from ``numba.config.CACHE_DIR``;
+    the setting is ours only for that moment, so other numba code in the process is not moved.
+    """
+    decorate = njit(cache=True, nogil=True, error_model="numpy", **options)
+
+    def compile_cached(func):
+        saved, config.CACHE_DIR = config.CACHE_DIR, _CACHE_DIR
+        try:
+            return decorate(func)
+        finally:
+            config.CACHE_DIR = saved
+
+    return compile_cached
+
+
+jit = _compiler()
 
 #: The same, inlined into each caller by numba: for the closed-loop step, whose call with its
 #: five arrays (seven words each) would otherwise cost as much as a third of the step itself.
-jit_inline = njit(cache=True, nogil=True, error_model="numpy", inline="always")
+jit_inline = _compiler(inline="always")
 
 
 @intrinsic

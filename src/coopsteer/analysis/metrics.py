@@ -160,6 +160,11 @@ def tau_das_smoothness(
     return _max_abs(rate[lc]), _max_abs(jerk[lc])
 
 
+def target_lane(y_d: np.ndarray, geom: LaneGeometry) -> np.ndarray:
+    """Index of the lane whose centre is nearest to ``y_d`` [m]: 0 travel lane, 1 overtaking lane."""
+    return np.round(geom.sign * y_d / geom.lane_width_m)
+
+
 def false_target_switches(
     y: np.ndarray, y_d: np.ndarray | None, dt: float, geom: LaneGeometry, horizon_s: float
 ) -> float:
@@ -173,7 +178,7 @@ def false_target_switches(
     if y_d is None:
         return float("nan")
     w = geom.lane_width_m
-    q, target = geom.sign * y, np.round(geom.sign * y_d / w)
+    q, target = geom.sign * y, target_lane(y_d, geom)
     horizon = int(round(horizon_s / dt))
     count = 0
     for k in np.flatnonzero(target[1:] != target[:-1]) + 1:
@@ -195,7 +200,7 @@ def target_followed(y_d: np.ndarray | None, seg: Segmentation, geom: LaneGeometr
     """
     if y_d is None or not seg.lane_changes:
         return float("nan")
-    target = np.round(geom.sign * y_d / geom.lane_width_m)  # 0 travel lane, 1 overtaking lane
+    target = target_lane(y_d, geom)
     entered = {"travel": 0, "overtaking": 1}
     followed = [
         target[lc.i_start] == 1 - entered[lc.to_lane] and target[lc.i_stop - 1] == entered[lc.to_lane]

@@ -105,6 +105,15 @@ def test_another_session_in_the_same_folder_is_refused(tmp_path, plan):
         Session(plan, out, VirtualDevice(), resume=True)
 
 
+def test_a_folder_with_an_unreadable_manifest_is_refused_and_left_as_it_is(tmp_path, plan):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "manifest.json").write_text("{not json")
+    with pytest.raises(ConfigError, match="manifest.json is not valid JSON"):
+        Session(plan, out, VirtualDevice(), resume=True)
+    assert (out / "manifest.json").read_text() == "{not json"
+
+
 def test_a_free_drive_uses_the_same_layout(tmp_path, plan):
     plan.participant, plan.condition, plan.duration_s = None, "tlc", 0.2
     out = tmp_path / "free"

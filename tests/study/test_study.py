@@ -130,3 +130,11 @@ def test_logs_carry_settings_seed_and_version(study_dir):
     assert meta["settings"]["estimator"]["window_s"] == 0.5 and "version" in meta
     assert meta["completed"] and meta["position"] in (0, 1, 2)
     assert frame["state"].dtype == "int8"
+
+
+def test_a_folder_with_an_unreadable_manifest_is_refused_and_left_as_it_is(tmp_path):
+    (tmp_path / "manifest.json").write_text("{not json")
+    with pytest.raises(ConfigError, match="manifest.json is not valid JSON"):
+        run_study(tmp_path, StudyPlan(Settings(), ("A",), 1, 1), progress=False)
+    assert (tmp_path / "manifest.json").read_text() == "{not json"
+    assert not any((tmp_path / "logs").iterdir())

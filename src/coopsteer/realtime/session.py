@@ -44,9 +44,9 @@ from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.params import VIRTUAL
 from coopsteer.sim.run import Trial
+from coopsteer.study.conduct import MANIFEST, read_manifest
 from coopsteer.study.design import condition_order, log_name
 
-MANIFEST = "manifest.json"
 TIMING = "timing.json"
 STREAMS = ".streams"
 FREE = "free"
@@ -155,12 +155,8 @@ def prepare_folder(out: Path, plan: SessionPlan, resume: bool) -> dict:
     Nothing is written here; a refusal leaves the folder as it was.
     """
     manifest = plan.manifest()
-    path = out / MANIFEST
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            raise ConfigError(f"{path} is not valid JSON; use another --out folder") from None
+    old = read_manifest(out)
+    if old is not None:
         if _comparable(old) != _comparable(manifest):
             raise ConfigError(
                 f"{out} holds another session (participant {old.get('participant')}, device "
@@ -348,17 +344,7 @@ class Session:
         stamp = time.strftime("%Y%m%dT%H%M%S")
         try:
             if plan.free:
-                cond = plan.condition
-                self.drive(
-                    "free",
-                    cond,
-                    plan.scenario,
-                    out / "logs" / log_name(name, pid, cond),
-                    out / "aborted" / f"{Path(log_name(name, pid, cond)).stem}-{stamp}.parquet",
-                    duration_s=plan.duration_s,
-                    position=0,
-                    title="Free drive",
-                )
+                self._logged_drive("free", plan.condition, 0, "Free drive", stamp)
             else:
                 self._protocol(proto, name, pid, stamp)
         except KeyboardInterrupt:
@@ -426,16 +412,24 @@ class Session:
                 lane_changes += res.lane_changes
                 if res.end_reason == NEXT:
                     break
-            self.drive(
-                "measured",
-                cond,
-                plan.scenario,
-                out / "logs" / log_name(name, pid, cond),
-                out / "aborted" / f"{stem}-{stamp}.parquet",
-                duration_s=plan.duration_s,
-                position=position,
-                title=f"Condition {position + 1} of 3: measured drive",
+            self._logged_drive(
+                "measured", cond, position, f"Condition {position + 1} of 3: measured drive", stamp
             )
+
+    def _logged_drive(self, kind: str, cond: str, position: int, title: str, stamp: str) -> DriveResult:
+        """A drive whose log goes to ``logs/``, or after a fault to ``aborted/`` with ``stamp``."""
+        plan = self.plan
+        name = log_name(plan.scenario.name, plan.pid, cond)
+        return self.drive(
+            kind,
+            cond,
+            plan.scenario,
+            self.out / "logs" / name,
+            self.out / "aborted" / f"{Path(name).stem}-{stamp}.parquet",
+            duration_s=plan.duration_s,
+            position=position,
+            title=title,
+        )
 
     def _thanks(self) -> None:
         if self.view is None:

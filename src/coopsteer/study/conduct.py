@@ -63,17 +63,24 @@ def _comparable(manifest: dict) -> dict:
     return {k: v for k, v in manifest.items() if k not in ("version", "design", "status")}
 
 
+def read_manifest(folder: Path) -> dict | None:
+    """The manifest of a study or session folder, or None if it has none (ConfigError if unreadable)."""
+    path = folder / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError:
+        raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
+
+
 def prepare_folder(out: Path, plan: StudyPlan) -> dict:
     """Create ``out`` or check that it holds this same study; return the manifest."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
-    path = out / MANIFEST
     manifest = plan.manifest()
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
+    old = read_manifest(out)
+    if old is not None:
         if _comparable(old) != _comparable(manifest):
             raise ConfigError(
                 f"{out} holds a study with other settings, seed or participants; "

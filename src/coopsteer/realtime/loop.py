@@ -97,7 +97,6 @@ class HapticLoop:
         self.heartbeat = math.inf
         self.steps = 0
         self.lane_changes = 0
-        self.lane = 0
         self.granted: dict = {}
         self.cpu_s = 0.0
         self.wall_s = 0.0
@@ -152,7 +151,7 @@ class HapticLoop:
             self.stop_on_done,
         )
         width, side, n_lanes = self.lane_width, self.side, self.n_lanes
-        lane = self.lane = lane_of(float(s["y"]), width, side, n_lanes)
+        lane = lane_of(float(s["y"]), width, side, n_lanes)
         allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
         self.granted = tune_thread(
             self.cfg.realtime_priority, self.cfg.priority, self.cfg.cpu if self.cfg.pin_cpu else None
@@ -190,7 +189,7 @@ class HapticLoop:
                     now_lane = lane_of(s["y"], width, side, n_lanes)
                     if now_lane != lane:
                         self.lane_changes += 1
-                        lane = self.lane = now_lane
+                        lane = now_lane
                 if stop_on_done and s["done"]:
                     self.request_stop(DONE)
                 elif k >= max_steps:

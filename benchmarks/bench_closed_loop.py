@@ -108,6 +108,7 @@ def main(uncompiled_s: float | None = None) -> None:
         f"-> compiled is {py['trial_s'] / compiled_s:.0f}x faster"
     )
 
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(

@@ -48,7 +48,9 @@ def test_plant_and_road_defaults_equal_the_spec():
 
 
 def test_a_good_file_loads_and_overrides(tmp_path):
-    path = write(tmp_path, """
+    path = write(
+        tmp_path,
+        """
         [assist]
         k0_nm_per_m = 0.8
         gain_form = "paper-literal"
@@ -64,7 +66,8 @@ def test_a_good_file_loads_and_overrides(tmp_path):
         [road]
         traffic_side = "right"
         n_lanes = 3
-    """)
+    """,
+    )
     s = load_config(path)
     assert s.assist.k0_nm_per_m == 0.8
     assert s.assist.gain_form == "paper-literal"

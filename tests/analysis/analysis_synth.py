@@ -43,8 +43,16 @@ def lane_change_log(
         y += a
         yd += b
         theta += c * T**2 / (abs(dy) * _PEAK) * np.deg2rad(theta_max_deg)
-    return pd.DataFrame({"t": t, "y": y, "ydot": yd, "theta": theta, "theta_dot": np.gradient(theta, dt),
-                         "tau_c": np.zeros_like(t)})
+    return pd.DataFrame(
+        {
+            "t": t,
+            "y": y,
+            "ydot": yd,
+            "theta": theta,
+            "theta_dot": np.gradient(theta, dt),
+            "tau_c": np.zeros_like(t),
+        }
+    )
 
 
 def mirrored(frame: pd.DataFrame) -> pd.DataFrame:

@@ -251,8 +251,14 @@ def test_min_tlc_is_taken_in_straight_regions_only():
 
 def test_absent_or_partly_missing_optional_columns_give_nan_not_errors():
     row = _one(lane_change_log())  # no tau_das, state, y_d, tlc
-    for name in ("tau_das_peak_rate", "tau_das_peak_jerk", "time_in_state_ii_per_lc", "opposing_work",
-                 "false_target_switches", "min_tlc"):
+    for name in (
+        "tau_das_peak_rate",
+        "tau_das_peak_jerk",
+        "time_in_state_ii_per_lc",
+        "opposing_work",
+        "false_target_switches",
+        "min_tlc",
+    ):
         assert np.isnan(row[name]), name
     assert np.isfinite(row.rms_tau_c)
     frame = _with_extras(lane_change_log())

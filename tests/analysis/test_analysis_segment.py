@@ -46,8 +46,9 @@ def test_two_lane_changes_have_known_bounds_direction_and_crossing():
     dt=st.sampled_from([0.001, 0.005, 0.01, 0.02]),
 )
 def test_quintic_lane_change_bounds_within_tolerance(t0, T, theta_max_deg, dt):
-    frame = lane_change_log(dt=dt, duration_s=t0 + T + 12.0, changes=[(t0, T, -3.0)],
-                            theta_max_deg=theta_max_deg)
+    frame = lane_change_log(
+        dt=dt, duration_s=t0 + T + 12.0, changes=[(t0, T, -3.0)], theta_max_deg=theta_max_deg
+    )
     (lc,) = segment(frame).lane_changes
     _check_bounds(lc, t0, T)
 

@@ -22,8 +22,11 @@ HAND = np.array([[3.0, 4.0, 5.0], [2.0, 4.0, 6.0], [4.0, 5.0, 9.0], [1.0, 3.0, 5
 
 
 def _table(values: np.ndarray, scenario: str = "A", metric: str = "rms_e") -> pd.DataFrame:
-    rows = [{"scenario": scenario, "participant": f"p{i}", "condition": c, metric: values[i, j]}
-            for i in range(values.shape[0]) for j, c in enumerate(CONDITIONS)]
+    rows = [
+        {"scenario": scenario, "participant": f"p{i}", "condition": c, metric: values[i, j]}
+        for i in range(values.shape[0])
+        for j, c in enumerate(CONDITIONS)
+    ]
     return pd.DataFrame(rows)
 
 

@@ -41,7 +41,9 @@ def stream(values: np.ndarray, n: int) -> np.ndarray:
 
 def direct_mean(values: np.ndarray, n: int) -> np.ndarray:
     """The definition, sample by sample: mean of the last ``n`` samples including this one (exact sums)."""
-    return np.array([math.fsum(values[max(0, i - n + 1): i + 1]) / min(i + 1, n) for i in range(len(values))])
+    return np.array(
+        [math.fsum(values[max(0, i - n + 1) : i + 1]) / min(i + 1, n) for i in range(len(values))]
+    )
 
 
 signals = st.integers(1, 3000).flatmap(
@@ -116,7 +118,7 @@ def test_streaming_does_not_drift_over_a_long_trial():
     n = 500
     streamed = stream(values, n)
     tail = np.arange(len(values) - 2000, len(values))
-    exact = np.array([math.fsum(values[i - n + 1: i + 1]) / n for i in tail])
+    exact = np.array([math.fsum(values[i - n + 1 : i + 1]) / n for i in tail])
     np.testing.assert_allclose(streamed[tail], exact, rtol=0, atol=1e-10)
 
 

@@ -12,8 +12,13 @@ DURATION_S = 3.0
 
 
 def run(seed: int, condition: str = "none"):
-    trial = Trial(Settings().with_condition(condition), sample(1, 0)[0], load_scenario("A"), seed=seed,
-                  duration_s=DURATION_S)
+    trial = Trial(
+        Settings().with_condition(condition),
+        sample(1, 0)[0],
+        load_scenario("A"),
+        seed=seed,
+        duration_s=DURATION_S,
+    )
     return run_trial(trial)
 
 

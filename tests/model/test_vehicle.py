@@ -47,10 +47,12 @@ def linear_steady_state(p, delta):
     v, m, lf, lr, cf, cr = p["speed_mps"], p["mass_kg"], p["lf_m"], p["lr_m"], p["cf"], p["cr"]
     # F_yf = cf (delta - (vy + lf r)/v), F_yr = -cr (vy - lr r)/v
     # 0 = F_yf + F_yr - m v r ;  0 = lf F_yf - lr F_yr
-    a = np.array([
-        [-(cf + cr) / v, (-cf * lf + cr * lr) / v - m * v],
-        [(-lf * cf + lr * cr) / v, (-cf * lf**2 - cr * lr**2) / v],
-    ])
+    a = np.array(
+        [
+            [-(cf + cr) / v, (-cf * lf + cr * lr) / v - m * v],
+            [(-lf * cf + lr * cr) / v, (-cf * lf**2 - cr * lr**2) / v],
+        ]
+    )
     rhs = -np.array([cf * delta, lf * cf * delta])
     return np.linalg.solve(a, rhs)
 

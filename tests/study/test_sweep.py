@@ -29,10 +29,12 @@ def test_sweep_writes_one_study_per_value_and_the_combined_table(tmp_path):
     saved = pd.read_csv(tmp_path / "sweep.csv")
     assert len(saved) == len(table)
     rms = saved[(saved["metric"] == "rms_e") & (saved["condition"] == "gain_tuned")].set_index(
-        "assist.k0_nm_per_m")["mean"]
+        "assist.k0_nm_per_m"
+    )["mean"]
     # with K0 = 0 the gain-tuned assist applies no torque: lane keeping is as without assist
     none = saved[(saved["metric"] == "rms_e") & (saved["condition"] == "none")].set_index(
-        "assist.k0_nm_per_m")["mean"]
+        "assist.k0_nm_per_m"
+    )["mean"]
     assert rms[0.5] < rms[0.0]
     assert rms[0.0] == pytest.approx(none[0.0], rel=0.35)
     followed = saved[(saved["metric"] == "target_followed") & (saved["condition"] == "gain_tuned")]

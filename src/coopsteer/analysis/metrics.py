@@ -57,16 +57,28 @@ class MetricParams(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     segment: SegmentParams = Field(default_factory=SegmentParams)
-    srr_hysteresis_rad_s: float = Field(1.0 * _DEG, ge=0.0, description="half-width of the dead band on "
-                                        "the filtered theta_dot for the paper's SRR (1 deg/s) [rad/s]")
-    gap_rad: float = Field(3.0 * _DEG, gt=0.0, description="gap theta_min of the J2944 / Markkula & "
-                           "Engstroem reversal count (3 deg) [rad]")
+    srr_hysteresis_rad_s: float = Field(
+        1.0 * _DEG,
+        ge=0.0,
+        description="half-width of the dead band on "
+        "the filtered theta_dot for the paper's SRR (1 deg/s) [rad/s]",
+    )
+    gap_rad: float = Field(
+        3.0 * _DEG,
+        gt=0.0,
+        description="gap theta_min of the J2944 / Markkula & Engstroem reversal count (3 deg) [rad]",
+    )
     gap_cutoff_hz: float = Field(0.6, gt=0.0, description="low-pass cut-off for the gap method [Hz]")
     gap_filter_order: int = Field(2, ge=1, le=8, description="Butterworth order for the gap method")
-    tau_das_cutoff_hz: float = Field(5.0, gt=0.0, description="low-pass cut-off on tau_das before the "
-                                     "jerk is taken [Hz]")
-    target_horizon_s: float = Field(8.0, gt=0.0, description="time within which the CG must enter a newly "
-                                    "targeted lane for the switch not to count as false [s]")
+    tau_das_cutoff_hz: float = Field(
+        5.0, gt=0.0, description="low-pass cut-off on tau_das before the jerk is taken [Hz]"
+    )
+    target_horizon_s: float = Field(
+        8.0,
+        gt=0.0,
+        description="time within which the CG must enter a newly "
+        "targeted lane for the switch not to count as false [s]",
+    )
 
 
 def _resolve(params: MetricParams | SegmentParams | None) -> MetricParams:
@@ -312,8 +324,10 @@ def metrics(
         return pd.DataFrame([trial_metrics(frame, geom, p)], columns=list(METRIC_UNITS))
     missing = frame["trial"].isna().to_numpy()
     if missing.any():
-        raise MetricsError(f"column 'trial' is empty at row {frame.index[int(np.argmax(missing))]!r}; "
-                           "give every row its trial id")
+        raise MetricsError(
+            f"column 'trial' is empty at row {frame.index[int(np.argmax(missing))]!r}; "
+            "give every row its trial id"
+        )
     rows = []
     for key, group in frame.groupby("trial", sort=False):
         try:

@@ -66,24 +66,44 @@ class SegmentParams(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    ydot_start_m_s: float = Field(0.2, gt=0.0, description="lateral CG speed towards the new lane above "
-                                  "which the lateral position counts as changing [m/s]")
-    theta_band_rad: float = Field(2.0 * _DEG, gt=0.0, description="wheel-angle deviation from its settled "
-                                  "value beyond which the wheel is steering (2 deg) [rad]")
-    theta_dot_settle_rad_s: float = Field(3.0 * _DEG, gt=0.0, description="|theta_dot| below which the "
-                                          "wheel counts as settled (3 deg/s) [rad/s]")
-    settle_hold_s: float = Field(0.5, gt=0.0, description="time the wheel must stay settled to end a "
-                                 "lane change [s]")
-    settle_angle: bool = Field(True, description="also require the angle within theta_band_rad of its "
-                               "settled value to end a lane change")
-    lane_entry_m: float = Field(0.75, gt=0.0, description="distance beyond the marker the CG must reach "
-                                "to be in the next lane (hysteresis) [m]")
-    max_lead_s: float = Field(10.0, gt=0.0, description="longest search back from the marker crossing "
-                              "for the start [s]")
-    max_settle_s: float = Field(10.0, gt=0.0, description="longest search forward from the lane entry "
-                                "for the end [s]")
-    filter_cutoff_hz: float = Field(2.0, gt=0.0, description="cut-off of the zero-phase Butterworth "
-                                    "low-pass on the wheel angle [Hz]")
+    ydot_start_m_s: float = Field(
+        0.2,
+        gt=0.0,
+        description="lateral CG speed towards the new lane above "
+        "which the lateral position counts as changing [m/s]",
+    )
+    theta_band_rad: float = Field(
+        2.0 * _DEG,
+        gt=0.0,
+        description="wheel-angle deviation from its settled "
+        "value beyond which the wheel is steering (2 deg) [rad]",
+    )
+    theta_dot_settle_rad_s: float = Field(
+        3.0 * _DEG,
+        gt=0.0,
+        description="|theta_dot| below which the wheel counts as settled (3 deg/s) [rad/s]",
+    )
+    settle_hold_s: float = Field(
+        0.5, gt=0.0, description="time the wheel must stay settled to end a lane change [s]"
+    )
+    settle_angle: bool = Field(
+        True,
+        description="also require the angle within theta_band_rad of its settled value to end a lane change",
+    )
+    lane_entry_m: float = Field(
+        0.75,
+        gt=0.0,
+        description="distance beyond the marker the CG must reach to be in the next lane (hysteresis) [m]",
+    )
+    max_lead_s: float = Field(
+        10.0, gt=0.0, description="longest search back from the marker crossing for the start [s]"
+    )
+    max_settle_s: float = Field(
+        10.0, gt=0.0, description="longest search forward from the lane entry for the end [s]"
+    )
+    filter_cutoff_hz: float = Field(
+        2.0, gt=0.0, description="cut-off of the zero-phase Butterworth low-pass on the wheel angle [Hz]"
+    )
     filter_order: int = Field(2, ge=1, le=8, description="order of the Butterworth design")
 
 
@@ -255,11 +275,19 @@ def _lane_changes(
         i0 = _start(sig, ic, max(prev_stop, ic - lead, 0), d, p)
         i1, settled = _end(sig, int(ie), int(ie) + settle)
         i1 = min(max(i1, ic + 1), n)
-        out.append(Segment(
-            kind="lane_change", t_start=float(t[i0]), t_end=_t_at(t, i1, dt), i_start=i0, i_stop=i1,
-            direction=int(np.sign(d * geom.sign)), t_cross=_crossing_time(t, sig.q, ic, marker, dt),
-            to_lane="overtaking" if d == 1 else "travel", settled=settled,
-        ))
+        out.append(
+            Segment(
+                kind="lane_change",
+                t_start=float(t[i0]),
+                t_end=_t_at(t, i1, dt),
+                i_start=i0,
+                i_stop=i1,
+                direction=int(np.sign(d * geom.sign)),
+                t_cross=_crossing_time(t, sig.q, ic, marker, dt),
+                to_lane="overtaking" if d == 1 else "travel",
+                settled=settled,
+            )
+        )
         prev_stop = i1
     return out, used
 
@@ -315,9 +343,13 @@ def segment_arrays(
     marker = geom.marker_q_m
     return Segmentation(
         segments=tuple(sorted(changes + others, key=lambda s: s.i_start)),
-        lane_change=lc, straight=straight, lane=lane,
+        lane_change=lc,
+        straight=straight,
+        lane=lane,
         excursions=tuple(_crossing_time(t, q, int(i), marker, dt) for i in sig.crossings if i not in used),
-        dt=dt, theta_f=th_f, theta_dot_f=thd_f,
+        dt=dt,
+        theta_f=th_f,
+        theta_dot_f=thd_f,
     )
 
 
@@ -358,14 +390,19 @@ def segment(
     geom = lane_geometry(lane_width_m, traffic_side)
     several = isinstance(frame, pd.DataFrame) and "trial" in frame.columns
     if several and frame["trial"].nunique(dropna=False) > 1:
-        raise MetricsError("segment() takes one trial but the frame holds several 'trial' values; "
-                           "select one (frame[frame.trial == k]) or use metrics(), which groups by trial")
+        raise MetricsError(
+            "segment() takes one trial but the frame holds several 'trial' values; "
+            "select one (frame[frame.trial == k]) or use metrics(), which groups by trial"
+        )
     cols, dt = read_log(frame, required=("t", "y", "theta"))
     return segment_arrays(cols["t"], cols["y"], cols["theta"], dt, geom, params)
 
 
-_STYLE = {"lane_change": ("tab:orange", "lane change"), "straight": ("tab:green", "straight"),
-          "overtaking": ("0.6", "overtaking lane")}
+_STYLE = {
+    "lane_change": ("tab:orange", "lane change"),
+    "straight": ("tab:green", "straight"),
+    "overtaking": ("0.6", "overtaking lane"),
+}
 
 
 def shade_segments(

@@ -31,8 +31,16 @@ CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
 
 #: Output columns of :func:`repeated_measures`.
 RESULT_COLUMNS: tuple[str, ...] = (
-    "scenario", "metric", "test", "comparison", "statistic",
-    "p", "p_holm", "effect_size", "effect_measure", "n",
+    "scenario",
+    "metric",
+    "test",
+    "comparison",
+    "statistic",
+    "p",
+    "p_holm",
+    "effect_size",
+    "effect_measure",
+    "n",
 )
 
 _MIN_N = 3
@@ -58,8 +66,16 @@ def holm(p: Sequence[float]) -> np.ndarray:
 
 
 def _row(test: str, comparison: str, statistic=_NAN, p=_NAN, effect=_NAN, measure="", n=0) -> dict:
-    return {"test": test, "comparison": comparison, "statistic": float(statistic), "p": float(p),
-            "p_holm": _NAN, "effect_size": float(effect), "effect_measure": measure, "n": int(n)}
+    return {
+        "test": test,
+        "comparison": comparison,
+        "statistic": float(statistic),
+        "p": float(p),
+        "p_holm": _NAN,
+        "effect_size": float(effect),
+        "effect_measure": measure,
+        "n": int(n),
+    }
 
 
 def friedman(x: np.ndarray) -> tuple[float, float, float]:
@@ -120,13 +136,16 @@ def paired_t(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     return float(res.statistic), float(res.pvalue), float(np.mean(d) / np.std(d, ddof=1))
 
 
-def _complete_cases(group: pd.DataFrame, metric: str, conditions: Sequence[str], subject: str,
-                    condition: str, scenario_key) -> np.ndarray:
+def _complete_cases(
+    group: pd.DataFrame, metric: str, conditions: Sequence[str], subject: str, condition: str, scenario_key
+) -> np.ndarray:
     dup = group.duplicated([subject, condition])
     if dup.any():
         r = group[dup].iloc[0]
-        raise StatsError(f"scenario {scenario_key!r}: participant {r[subject]!r} has more than one row for "
-                         f"condition {r[condition]!r}; aggregate to one row per participant × condition")
+        raise StatsError(
+            f"scenario {scenario_key!r}: participant {r[subject]!r} has more than one row for "
+            f"condition {r[condition]!r}; aggregate to one row per participant × condition"
+        )
     wide = group.pivot(index=subject, columns=condition, values=metric).reindex(columns=list(conditions))
     x = wide.to_numpy(dtype=float)
     return x[np.all(np.isfinite(x), axis=1)]
@@ -137,8 +156,10 @@ def _tests(x: np.ndarray, conditions: Sequence[str]) -> list[dict]:
     everything = " vs ".join(conditions)
     chi2, p, w = friedman(x)
     f, pf, eta = rm_anova(x)
-    rows = [_row("friedman", everything, chi2, p, w, "kendall_w", n),
-            _row("rm_anova", everything, f, pf, eta, "partial_eta_sq", n)]
+    rows = [
+        _row("friedman", everything, chi2, p, w, "kendall_w", n),
+        _row("rm_anova", everything, f, pf, eta, "partial_eta_sq", n),
+    ]
     for test, fn, measure in (("wilcoxon", wilcoxon, "rank_biserial"), ("paired_t", paired_t, "cohen_dz")):
         family = []
         for i, j in combinations(range(len(conditions)), 2):
@@ -192,8 +213,9 @@ def repeated_measures(
     need = [scenario, subject, condition, *metrics]
     missing = [c for c in need if c not in df.columns]
     if missing:
-        raise StatsError(f"column {missing[0]!r} is missing from the within-subject table "
-                         f"(need {', '.join(need)})")
+        raise StatsError(
+            f"column {missing[0]!r} is missing from the within-subject table (need {', '.join(need)})"
+        )
     rows = []
     for key, group in df.groupby(scenario, sort=True):
         for metric in metrics:

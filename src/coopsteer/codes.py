@@ -1,0 +1,88 @@
+"""Every code of the project, defined once: statuses, conditions, hand sources, manoeuvres, faults.
+
+A leaf module (it imports nothing of coopsteer). The integer codes are :class:`enum.IntEnum`
+members, so they compare equal to the integers stored in records and logs, and numba compiles
+them as constants (``if s.status == Status.II``).
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum, StrEnum
+
+
+class Status(IntEnum):
+    """Cooperative status, Table 1 of the paper (the log's ``state`` column)."""
+
+    I = 1  # noqa: E741 - the paper's name: driver-led, cooperative
+    II = 2  # driver-led, uncooperative: the assist opposes the driver
+    III = 3  # system-led
+    IV = 4  # passive: both oppose the motion
+
+    @property
+    def roman(self) -> str:
+        """The paper's name of the status: ``"I"`` ... ``"IV"``."""
+        return self.name
+
+
+class Condition(IntEnum):
+    """The built-in assist conditions; ``key`` is the name used in settings and on the command line."""
+
+    NONE = 0
+    GAIN_TUNED = 1
+    TLC = 2
+
+    @property
+    def key(self) -> str:
+        """The condition's name in settings, file names and tables (``"gain_tuned"``)."""
+        return self.name.lower()
+
+    @property
+    def label(self) -> str:
+        """The condition's name in figures and reports (the paper's wording)."""
+        return _CONDITION_LABELS[self]
+
+    @classmethod
+    def from_key(cls, key: str) -> Condition:
+        """The condition called ``key`` (``"none"``, ``"gain_tuned"``, ``"tlc"``)."""
+        try:
+            return cls[key.upper()]
+        except KeyError:
+            raise ValueError(f"unknown condition {key!r}; use one of {', '.join(CONDITIONS)}") from None
+
+
+_CONDITION_LABELS = {Condition.NONE: "No system", Condition.GAIN_TUNED: "Gain-tuned", Condition.TLC: "TLC"}
+
+#: The paper's three conditions by their settings names, in the paper's order.
+CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition)
+
+
+class HandSource(IntEnum):
+    """Where the hand torque comes from in a step."""
+
+    VIRTUAL = 0  # the virtual driver's arm
+    HAND_TORQUE = 1  # a commanded hand torque (keyboard, mouse)
+    MEASURED_WHEEL = 2  # a real wheel: angle, rate and contact torque are measured
+
+    @property
+    def key(self) -> str:
+        """The source's name in manifests (``"measured_wheel"``)."""
+        return self.name.lower()
+
+
+class Maneuver(IntEnum):
+    """The driver's tactical state (the log's ``maneuver`` column)."""
+
+    KEEP = 0  # keeping the lane
+    CHANGE = 1  # changing lane
+
+
+class FaultKind(StrEnum):
+    """Why a real-time drive stopped with zero torque."""
+
+    EXCEPTION = "exception"
+    STALL = "stall"
+    DEVICE_LOST = "device_lost"
+    WINDOW_CLOSED = "window_closed"
+    STOP_KEY = "stop_key"
+    INTERRUPTED = "interrupted"
+    WRITER = "writer"

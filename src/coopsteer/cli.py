@@ -5,14 +5,14 @@ Every command turns a known kind of bad input into one line on stderr and exit c
 
 from __future__ import annotations
 
-import functools
 import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from coopsteer.config import CONDITIONS, ConfigError, Settings, load_config
+from coopsteer.config import CONDITIONS, Settings, load_config
+from coopsteer.errors import UserError, reports_errors
 
 app = typer.Typer(
     add_completion=False,
@@ -20,37 +20,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     help="Haptic shared control of steering based on cooperative status (JHRI 2015).",
 )
-
-
-class UserError(Exception):
-    """A mistake in what the user asked for; reported in one line, exit code 2."""
-
-
-def _user_errors() -> tuple[type[BaseException], ...]:
-    from coopsteer.sim.log import LogError
-
-    errors: list[type[BaseException]] = [ConfigError, LogError, UserError, FileNotFoundError]
-    try:
-        from coopsteer.analysis import MetricsError
-
-        errors.append(MetricsError)
-    except ImportError:
-        pass
-    return tuple(errors)
-
-
-def reports_errors(func):
-    """Run a command; bad input becomes ``coopsteer: <message>`` on stderr and exit 2."""
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except _user_errors() as exc:
-            typer.echo(f"coopsteer: {exc}", err=True)
-            raise typer.Exit(2) from None
-
-    return wrapper
 
 
 def settings_from(path: Path | None) -> Settings:

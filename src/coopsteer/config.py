@@ -15,11 +15,13 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from coopsteer.errors import UserError
+
 Condition = Literal["none", "gain_tuned", "tlc"]
 CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError):
     """A settings file or value is wrong; the message says which field and what is allowed."""
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from analysis_synth import lane_change_log
 
 from coopsteer.analysis import MetricsError, metrics, segment
+from tests.analysis.analysis_synth import lane_change_log
 
 
 @pytest.fixture

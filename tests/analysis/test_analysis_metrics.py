@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from analysis_synth import lane_change_log, mirrored
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, MetricParams, SegmentParams, metrics, segment
 from coopsteer.analysis.signal import gap_reversals, lowpass, sign_changes, stationary_points
+from tests.analysis.analysis_synth import lane_change_log, mirrored
 
 TABLE2 = Path("/work/shared/reference/table2_scenario_A.csv")
 DEG = np.pi / 180.0

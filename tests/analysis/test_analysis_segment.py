@@ -6,12 +6,12 @@ import numpy as np
 import pandas as pd
 import pydantic
 import pytest
-from analysis_synth import lane_change_log, mirrored, quintic
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from coopsteer.analysis import MetricsError, SegmentParams, segment, shade_segments
 from coopsteer.analysis.segment import lane_with_hysteresis
+from tests.analysis.analysis_synth import lane_change_log, mirrored, quintic
 
 #: Stated tolerances on the detected bounds of a clean quintic lane change [s]: the zero-phase filter
 #: smears the steering onset ahead by up to about 0.1 s; the end follows the last steering by < 0.2 s.

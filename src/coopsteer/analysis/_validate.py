@@ -12,13 +12,15 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from coopsteer.errors import UserError
+
 #: Largest allowed relative deviation of one sample step from the median step.
 SAMPLING_TOLERANCE = 0.01
 
 TRAFFIC_SIDES = ("left", "right")
 
 
-class MetricsError(ValueError):
+class MetricsError(UserError):
     """A trial log, or an argument, that the analysis cannot use; the message says what and how to fix it."""
 
 

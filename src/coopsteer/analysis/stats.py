@@ -26,6 +26,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats as _st
 
+from coopsteer.errors import UserError
+
 #: The paper's three system conditions, in its order.
 CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
 
@@ -47,7 +49,7 @@ _MIN_N = 3
 _NAN = float("nan")
 
 
-class StatsError(ValueError):
+class StatsError(UserError):
     """The within-subject table cannot be analysed as given; the message says why."""
 
 

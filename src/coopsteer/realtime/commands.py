@@ -9,7 +9,6 @@ written so far are saved.
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 from pathlib import Path
@@ -18,6 +17,7 @@ from typing import Annotated
 import typer
 
 from coopsteer.config import CONDITIONS, ConfigError, Settings, load_config
+from coopsteer.errors import reports_errors
 from coopsteer.realtime.config import load_rig, with_updates
 from coopsteer.realtime.devices import DEVICES, make_device
 from coopsteer.realtime.devices.base import DeviceError
@@ -34,26 +34,13 @@ def _fail(message: str, code: int = 2):
     raise typer.Exit(code)
 
 
-def _bad_input_exits_2(fn):
-    """Turn :class:`ConfigError` (settings, scenario, device, folder) into one stderr line and exit 2."""
-
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        try:
-            return fn(*args, **kwargs)
-        except ConfigError as exc:
-            _fail(str(exc))
-
-    return wrapper
-
-
 def _wheel_fields(wheel: str | None) -> dict:
     if wheel is None:
         return {}
     return {"index": int(wheel)} if wheel.isdigit() else {"name": wheel}
 
 
-@_bad_input_exits_2
+@reports_errors
 def drive(
     participant: Annotated[
         str | None,
@@ -176,7 +163,7 @@ def drive(
 
 
 @wheel_app.command("calibrate")
-@_bad_input_exits_2
+@reports_errors
 def calibrate(
     device: Annotated[
         str, typer.Option(help="sdl (a real wheel) or simulated (a virtual SDL wheel, no hardware)")

@@ -17,6 +17,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from coopsteer.errors import UserError
+
 #: (name, numpy dtype, unit, meaning) for every column of a trial log, in file order.
 COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("t", "f8", "s", "time since the start of the trial"),
@@ -58,7 +60,7 @@ LOG_DTYPE = np.dtype([(c[0], c[1]) for c in COLUMNS])
 METADATA_KEY = b"coopsteer"
 
 
-class LogError(ValueError):
+class LogError(UserError):
     """A log file or table does not follow the schema."""
 
 

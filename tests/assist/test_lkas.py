@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from coopsteer.assist.lkas import lag_factor, limit, lkas_torque, preview_error
+from coopsteer.assist.lkas import limit, lkas_torque, preview_error
+from coopsteer.model.lag import decay_factor as lag_factor
 
 T = 0.15
 

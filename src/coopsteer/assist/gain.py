@@ -18,15 +18,15 @@ import math
 import numpy as np
 
 from coopsteer._jit import jit
+from coopsteer.codes import Status
 
-STATE_II = 2
 GAIN_FORMS = {"smooth": 0, "paper-literal": 1}
 
 
 @jit
 def gain_value(w_das, state, k0, a, b, literal):
     """K(w_das) of Eq. 12 [N*m/m]; ``literal`` selects the form as printed."""
-    if state != STATE_II:
+    if state != Status.II:
         return k0
     arg = -a * w_das + b if literal else -a * (w_das + b)
     if arg > 700.0:
@@ -34,17 +34,25 @@ def gain_value(w_das, state, k0, a, b, literal):
     return k0 / (1.0 + math.exp(arg))
 
 
-def gain(w_das, state, K0=0.5, a=10.0, b=0.4, form="smooth"):
+def gain(w_das, state, K0=None, a=None, b=None, form=None):
     """Assist gain of Eq. 12 for scalars or arrays of ``w_das`` [N*m^2/s] and ``state`` (1-4).
 
-    ``form`` is ``"smooth"`` (default, see the module docstring) or ``"paper-literal"``.
-    Returns a float for scalar input, else an array of the broadcast shape.
+    ``K0`` [N*m/m], ``a``, ``b`` and ``form`` (``"smooth"``, see the module docstring, or
+    ``"paper-literal"``) default to the settings' ``assist`` values. Returns a float for scalar
+    input, else an array of the broadcast shape.
     """
+    from coopsteer.config import AssistConfig
+
+    default = AssistConfig()
+    K0 = default.k0_nm_per_m if K0 is None else K0
+    a = default.a if a is None else a
+    b = default.b if b is None else b
+    form = default.gain_form if form is None else form
     if form not in GAIN_FORMS:
         raise ValueError(f"form = {form!r} is not a gain form; use one of {sorted(GAIN_FORMS)}")
     w = np.asarray(w_das, dtype=float)
     s = np.asarray(state)
     arg = -a * w + b if form == "paper-literal" else -a * (w + b)
     with np.errstate(over="ignore"):
-        k = np.where(s == STATE_II, K0 / (1.0 + np.exp(arg)), K0)
+        k = np.where(s == Status.II, K0 / (1.0 + np.exp(arg)), K0)
     return float(k) if k.ndim == 0 else k

@@ -6,9 +6,8 @@ State II episode: the switch is latched until the state leaves II.
 """
 
 from coopsteer._jit import jit
+from coopsteer.codes import Status
 from coopsteer.model.road import lane_toward
-
-STATE_II = 2
 
 
 @jit
@@ -17,7 +16,7 @@ def intent_switch(target_lane, latched, state, gain, k0, delta_sq, ydot, side, n
 
     ``target_lane`` is a lane index, ``side`` the road's lane direction sign, ``ydot`` [m/s].
     """
-    if state != STATE_II:
+    if state != Status.II:
         return target_lane, False
     if latched or gain > delta_sq * k0:
         return target_lane, latched

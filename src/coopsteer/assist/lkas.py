@@ -5,18 +5,11 @@
 ``e_p`` is the lateral error at the preview point (the paper's ``L*phi + e`` written with
 the ISO heading sign). K acts inside the lag, so a change of K never steps the torque.
 Discretised exactly for a zero-order-held input: tau[k+1] = a tau[k] + (1 - a) K e_p,
-a = exp(-dt / T), so the step response equals K e_p (1 - exp(-t/T)) at every sample.
+a = exp(-dt / T) (:func:`coopsteer.model.lag.decay_factor`), so the step response
+equals K e_p (1 - exp(-t/T)) at every sample.
 """
 
-import math
-
 from coopsteer._jit import jit
-
-
-@jit
-def lag_factor(dt, lag_s):
-    """The exact zero-order-hold factor a = exp(-dt / T) of the Eq. 11 lag."""
-    return math.exp(-dt / lag_s)
 
 
 @jit

@@ -1,1 +1,121 @@
-"""The virtual participant: tactical, operational and neuromuscular layers, and the population."""
+"""The virtual participant: tactical, operational and neuromuscular layers, and the population.
+
+The driver's parameter record ``p.driver`` and state record ``s.driver`` are declared here;
+:func:`driver_params` computes the parameters from one participant. The driver carries its
+own model of the car (the speed and the angle that gives a curvature), as a person does.
+"""
+
+from __future__ import annotations
+
+import math
+
+from coopsteer.driver.steering import ou_factors
+from coopsteer.model.lag import decay_factor
+from coopsteer.records import record_dtype
+
+#: The driver's parameter record ``p.driver``.
+PARAMS = (
+    ("dt_s", "f8", "s", "the driver's update period (tactical and operational layers)"),
+    ("delay_n", "i8", "-", "perception delay in driver updates"),
+    ("delay_s", "f8", "s", "perception delay, delay_n * dt_s"),
+    ("lead_s", "f8", "s", "how far ahead the plan is read: delay + activation"),
+    ("ff_gain", "f8", "-", "gain of the anticipatory channel"),
+    ("preview_s", "f8", "s", "preview time t_p of the compensatory channel"),
+    ("reach_m", "f8", "m", "preview distance V t_p"),
+    ("steer_angle_gain", "f8", "rad*m", "g G_s (L + K_us V^2) of Kondo's law"),
+    ("angle_per_curvature_rad_m", "f8", "rad*m", "G_s (L + K_us V^2): wheel angle per path curvature"),
+    ("speed_sq", "f8", "m^2/s^2", "V^2, the driver's model of the speed"),
+    ("tolerance_m", "f8", "m", "half-width of the satisficing band"),
+    ("integral_s", "f8", "s", "T_i of the integral channel"),
+    ("integral_bound_m", "f8", "m", "anti-windup bound of the integral (one lane width)"),
+    ("wander_a", "f8", "-", "OU step factor of the lane wander"),
+    ("wander_b", "f8", "m", "OU noise factor of the lane wander"),
+    ("noise_a", "f8", "-", "OU step factor of the motor noise"),
+    ("noise_b", "f8", "N*m", "OU noise factor of the motor noise"),
+    ("act_factor", "f8", "-", "exp(-dt / T_a) of the activation lag, at the step rate"),
+    ("k_arm_nm_per_rad", "f8", "N*m/rad", "arm stiffness in lane keeping"),
+    ("lc_stiffening", "f8", "-", "stiffness factor in a lane change"),
+    ("aligning_model_nm_per_rad", "f8", "N*m/rad", "the aligning-torque gradient the driver holds against"),
+    ("i_arm_kgm2", "f8", "kg*m^2", "I_dr of Eq. 2"),
+    ("b_arm_nms_per_rad", "f8", "N*m*s/rad", "b_dr of Eq. 2"),
+    ("lc_duration_s", "f8", "s", "duration of a planned lane change"),
+    ("start_gap_m", "f8", "m", "gap ahead that starts an overtaking"),
+    ("start_ttc_s", "f8", "s", "time to reach the vehicle ahead that starts an overtaking"),
+    ("return_gap_m", "f8", "m", "free travel lane behind the CG needed to return"),
+    ("ahead_clear_m", "f8", "m", "free travel lane ahead of the CG needed to return"),
+)
+#: The driver's state record ``s.driver``.
+STATE = (
+    ("mode", "i8", "-", "tactical state (coopsteer.codes.Maneuver)"),
+    ("lane", "i8", "-", "the lane the driver wants to be in"),
+    ("tick", "i8", "-", "driver updates so far"),
+    ("delay_pos", "i8", "-", "next slot of the perception delay line"),
+    ("lane_changes", "i8", "-", "lane changes started"),
+    ("lc_t0", "f8", "s", "start time of the current lane change"),
+    ("lc_from", "f8", "m", "perceived lateral position at its start"),
+    ("lc_v0", "f8", "m/s", "perceived lateral velocity at its start"),
+    ("lc_to", "f8", "m", "centre of the lane it goes to"),
+    ("y_ref", "f8", "m", "the driver's own lateral reference"),
+    ("wander_raw", "f8", "m", "first stage of the lane wander"),
+    ("wander", "f8", "m", "lane wander offset"),
+    ("noise_held", "f8", "N*m", "motor noise at the driver rate"),
+    ("noise_act", "f8", "N*m", "motor noise through the activation lag"),
+    ("cocontraction", "f8", "-", "manoeuvre level 0-1 through the activation lag"),
+    ("fb_int", "f8", "m", "integral of the lateral error"),
+    ("theta_cmd", "f8", "rad", "commanded wheel angle"),
+    ("theta_act", "f8", "rad", "commanded angle through the activation lag"),
+    ("tau_msl", "f8", "N*m", "muscle torque decided now, acting over the next step"),
+)
+PARAMS_DTYPE = record_dtype(PARAMS)
+STATE_DTYPE = record_dtype(STATE)
+
+
+def driver_params(
+    pr, vehicle, lane_width_m: float, aligning_gradient: float, dt_s: float, driver_dt_s: float
+):
+    """The values of ``p.driver`` for participant ``pr`` (:class:`~coopsteer.driver.population.Participant`).
+
+    ``vehicle`` is the vehicle settings (the driver's model of the car), ``aligning_gradient``
+    [N*m/rad] the car's steady aligning-torque gradient at the wheel, ``dt_s`` the step and
+    ``driver_dt_s`` the driver's update period [s].
+    """
+    from coopsteer.model.vehicle import understeer_gradient
+
+    k_us = understeer_gradient(
+        vehicle.mass_kg, vehicle.lf_m, vehicle.lr_m, vehicle.cf_n_per_rad, vehicle.cr_n_per_rad
+    )
+    v = vehicle.speed_mps
+    curvature_to_delta = vehicle.wheelbase_m + k_us * v**2
+    delay_n = max(0, int(round(pr.delay_s / driver_dt_s)))
+    wander_a, wander_b = ou_factors(pr.wander_tau_s, math.sqrt(2.0) * pr.wander_m, driver_dt_s)
+    noise_a, noise_b = ou_factors(pr.motor_noise_tau_s, pr.motor_noise_nm, driver_dt_s)
+    return dict(
+        dt_s=driver_dt_s,
+        delay_n=delay_n,
+        delay_s=delay_n * driver_dt_s,
+        lead_s=pr.delay_s + pr.activation_s,
+        ff_gain=pr.ff_gain,
+        preview_s=pr.preview_s,
+        reach_m=v * pr.preview_s,
+        steer_angle_gain=pr.steer_gain * vehicle.steering_ratio * curvature_to_delta,
+        angle_per_curvature_rad_m=vehicle.steering_ratio * curvature_to_delta,
+        speed_sq=v * v,
+        tolerance_m=pr.tolerance_m,
+        integral_s=pr.integral_s,
+        integral_bound_m=lane_width_m,
+        wander_a=wander_a,
+        wander_b=wander_b,
+        noise_a=noise_a,
+        noise_b=noise_b,
+        act_factor=decay_factor(dt_s, pr.activation_s),
+        k_arm_nm_per_rad=pr.k_arm_nm_per_rad,
+        lc_stiffening=pr.lc_stiffening,
+        aligning_model_nm_per_rad=pr.sat_comp * aligning_gradient,
+        i_arm_kgm2=pr.arm_inertia_kgm2,
+        b_arm_nms_per_rad=pr.arm_damping_nms_per_rad,
+        lc_duration_s=pr.lc_duration_s,
+        start_gap_m=pr.start_gap_m,
+        start_ttc_s=pr.start_ttc_s,
+        return_gap_m=pr.return_gap_m,
+        ahead_clear_m=pr.ahead_clear_m,
+    )

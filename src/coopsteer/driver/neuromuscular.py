@@ -13,19 +13,13 @@ inertia and damping (I_dr, b_dr) are part of the plant, Eq. 2. Because the stiff
 finite, the assist torque moves the wheel and a resisting driver produces State II.
 """
 
-import math
-
 from coopsteer._jit import jit
-
-
-def activation_factor(activation_s: float, dt: float) -> float:
-    """The exact step factor exp(-dt / T_a) of the activation lag (computed once per trial)."""
-    return math.exp(-dt / activation_s)
 
 
 @jit
 def activation(value, command, factor):
-    """Exact first-order lag step towards ``command`` with step factor exp(-dt / T_a).
+    """Exact first-order lag step towards ``command`` with step factor exp(-dt / T_a)
+    (:func:`coopsteer.model.lag.decay_factor`).
 
     A remainder below 1e-12 is dropped: a lag left to decay would otherwise sink into
     subnormal numbers, which cost the processor a hundred times more per operation.
@@ -35,9 +29,13 @@ def activation(value, command, factor):
 
 
 @jit
-def muscle_torque(theta_act, theta, sat_gradient, sat_comp, k_arm, noise):
-    """Muscle torque tau_msl [N*m]: feed-forward + stiffness about ``theta_act`` + noise."""
-    return sat_comp * sat_gradient * theta_act + k_arm * (theta_act - theta) + noise
+def muscle_torque(theta_act, theta, aligning_model, k_arm, noise):
+    """Muscle torque tau_msl [N*m]: feed-forward + stiffness about ``theta_act`` + noise.
+
+    ``aligning_model`` [N*m/rad] is the aligning-torque gradient the driver expects and holds
+    against (``sat_comp`` x the vehicle's steady gradient); ``k_arm`` [N*m/rad] the stiffness.
+    """
+    return aligning_model * theta_act + k_arm * (theta_act - theta) + noise
 
 
 @jit

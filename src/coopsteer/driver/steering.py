@@ -24,6 +24,7 @@ runs at the driver's update rate (100 Hz); the neuromuscular layer at the step r
 import math
 
 from coopsteer._jit import jit
+from coopsteer.model.lag import decay_factor
 
 
 @jit
@@ -36,7 +37,7 @@ def ou_factors(tau_s: float, sigma: float, dt: float) -> tuple[float, float]:
     """Step factors ``(a, b)`` of an OU process of time constant ``tau_s`` [s] and stationary std
     ``sigma`` sampled every ``dt`` [s]: a = exp(-dt / tau), b = sigma sqrt(1 - a^2). Computed once
     per trial, not per step."""
-    a = math.exp(-dt / tau_s)
+    a = decay_factor(dt, tau_s)
     return a, sigma * math.sqrt(1.0 - a * a)
 
 
@@ -53,15 +54,15 @@ def satisficed(error, tolerance):
 
 
 @jit
-def compensatory_angle(e_prev, integral, gain, preview_s, p):
+def compensatory_angle(e_prev, integral, p):
     """Compensatory channel [rad wheel angle]: Kondo's preview law with integral action.
 
     ``e_prev`` is the (satisficed) preview error [m], ``integral`` the accumulated lateral
-    error [m] (the k_I term of Salvucci & Gray's two-point model), ``gain`` the participant's
-    gain on Kondo's circular-arc law theta = G_s (L + K_us V^2) 2 e / (V t_p)^2.
+    error [m] (the k_I term of Salvucci & Gray's two-point model); ``p`` (``p.driver``) holds
+    the participant's gain on Kondo's circular-arc law theta = G_s (L + K_us V^2) 2 e / (V t_p)^2
+    as ``steer_angle_gain`` = g G_s (L + K_us V^2) and the preview reach ``reach_m`` = V t_p.
     """
-    reach = p.speed_mps * preview_s
-    return gain * p.steering_ratio * p.curvature_to_delta * 2.0 * (e_prev + integral) / (reach * reach)
+    return p.steer_angle_gain * 2.0 * (e_prev + integral) / (p.reach_m * p.reach_m)
 
 
 @jit
@@ -74,9 +75,11 @@ def integrate_error(integral, error, integral_s, dt, bound):
 def feedforward_angle(accel_ref, p):
     """Anticipatory channel [rad wheel angle]: the angle giving lateral acceleration ``accel_ref``.
 
-    On the steady single-track model delta = (L + K_us V^2) a / V^2, and theta = G_s delta.
+    On the steady single-track model delta = (L + K_us V^2) a / V^2, and theta = G_s delta;
+    ``p`` (``p.driver``) holds the driver's model of the car, ``angle_per_curvature_rad_m`` =
+    G_s (L + K_us V^2) and ``speed_sq`` = V^2.
     """
-    return p.steering_ratio * p.curvature_to_delta * accel_ref / (p.speed_mps * p.speed_mps)
+    return p.angle_per_curvature_rad_m * accel_ref / p.speed_sq
 
 
 @jit

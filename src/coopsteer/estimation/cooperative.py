@@ -12,15 +12,46 @@ Two forms that agree to round-off:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
 from coopsteer._jit import jit
+from coopsteer.codes import Status
+from coopsteer.records import record_dtype
 
-STATE_I, STATE_II, STATE_III, STATE_IV = 1, 2, 3, 4
-STATE_NAMES = {STATE_I: "I", STATE_II: "II", STATE_III: "III", STATE_IV: "IV"}
+#: The estimator's parameter record ``p.estimator``.
+PARAMS = (
+    ("n_window", "i8", "-", "samples N in the pseudo-work window, round(Delta T / dt)"),
+    ("gamma1_sq", "f8", "N*m^2/s", "gamma_1^2 of Eq. 9"),
+    ("gamma2_sq", "f8", "N*m^2/s", "gamma_2^2 of Eq. 10"),
+    ("tau_c_noise_nm", "f8", "N*m", "std of white noise on the measured tau_c"),
+    ("ydot_noise_mps", "f8", "m/s", "std of white noise on the measured ydot"),
+)
+#: The estimator's state record ``s.estimator``.
+STATE = (
+    ("w_pos", "i8", "-", "next slot of the pseudo-power rings"),
+    ("w_count", "i8", "-", "samples the windows hold (<= N)"),
+    ("w_c", "f8", "N*m^2/s", "pseudo-work of the contact torque (Eq. 6)"),
+    ("w_das", "f8", "N*m^2/s", "pseudo-work of the assist torque (Eq. 8)"),
+    ("w_msl", "f8", "N*m^2/s", "pseudo-work of the muscle torque (Eq. 7); NaN where unknown"),
+    ("status", "i8", "-", "cooperative status, Table 1 (coopsteer.codes.Status)"),
+    ("ydot_measured", "f8", "m/s", "the lateral velocity as measured (with its noise, if any)"),
+)
+PARAMS_DTYPE = record_dtype(PARAMS)
+STATE_DTYPE = record_dtype(STATE)
+
+
+def estimator_params(es, dt_s: float) -> dict[str, float]:
+    """The values of ``p.estimator`` from the estimator settings and the step [s]."""
+    return dict(
+        n_window=window_length(es.window_s, dt_s),
+        gamma1_sq=es.gamma1_sq,
+        gamma2_sq=es.gamma2_sq,
+        tau_c_noise_nm=es.tau_c_noise_nm,
+        ydot_noise_mps=es.ydot_noise_mps,
+    )
 
 
 @jit
@@ -39,8 +70,8 @@ def classify(w_c, w_das, gamma1_sq, gamma2_sq):
     driver_led = w_c >= -gamma1_sq
     das_agrees = w_das >= -gamma2_sq
     if driver_led:
-        return STATE_I if das_agrees else STATE_II
-    return STATE_III if das_agrees else STATE_IV
+        return Status.I if das_agrees else Status.II
+    return Status.III if das_agrees else Status.IV
 
 
 def window_length(window_s: float, dt_s: float) -> int:
@@ -84,6 +115,28 @@ def window_rings(n_signals: int, n_window: int) -> np.ndarray:
     return np.zeros((n_signals, n_window + 1))
 
 
+@jit
+def update_estimate(s, p, rings, tau_c, tau_das, tau_msl, ydot):
+    """Pseudo-work (Eqs. 6-8) and status (Table 1) after one more sample, in ``s`` (``s.estimator``).
+
+    The torques [N*m] are those measured at this instant, ``ydot`` [m/s] the measured lateral
+    velocity; ``tau_msl`` is NaN where the muscle torque is unknown (then so is ``w_msl``).
+    ``rings`` holds the windows of tau_c, tau_das and tau_msl (:func:`window_rings`).
+    """
+    msl_known = tau_msl == tau_msl
+    p_msl = pseudo_power(tau_msl, ydot) if msl_known else 0.0
+    s.w_pos, s.w_count = window_push(
+        rings, s.w_pos, s.w_count, (pseudo_power(tau_c, ydot), pseudo_power(tau_das, ydot), p_msl)
+    )
+    n = rings.shape[1] - 1
+    inv = 1.0 / s.w_count
+    s.w_c = rings[0, n] * inv
+    s.w_das = rings[1, n] * inv
+    s.w_msl = rings[2, n] * inv if msl_known else math.nan
+    s.status = classify(s.w_c, s.w_das, p.gamma1_sq, p.gamma2_sq)
+    s.ydot_measured = ydot
+
+
 @dataclass(frozen=True)
 class StatusEstimate:
     """Offline cooperative-status estimate over a whole log.
@@ -100,8 +153,10 @@ class StatusEstimate:
     w_msl: np.ndarray | None = None
     iii_cooperative: np.ndarray | None = None
 
-    def to_pandas(self) -> pd.DataFrame:
+    def to_pandas(self):
         """One row per sample: ``t, w_c, w_das, state`` (+ ``w_msl, iii_cooperative``)."""
+        import pandas as pd
+
         cols = {"t": self.time_s, "w_c": self.w_c, "w_das": self.w_das, "state": self.state}
         if self.w_msl is not None:
             cols["w_msl"] = self.w_msl
@@ -155,11 +210,15 @@ def classify_arrays(w_c: np.ndarray, w_das: np.ndarray, gamma1_sq: float, gamma2
     """Table 1 over arrays of pseudo-work; int8 states 1-4 (vectorised :func:`classify`)."""
     driver_led = w_c >= -gamma1_sq
     agrees = w_das >= -gamma2_sq
-    state = np.where(driver_led, np.where(agrees, STATE_I, STATE_II), np.where(agrees, STATE_III, STATE_IV))
+    state = np.where(
+        driver_led, np.where(agrees, Status.I, Status.II), np.where(agrees, Status.III, Status.IV)
+    )
     return state.astype(np.int8)
 
 
-def estimate_status(time_s, tau_c, tau_das, ydot, window_s=0.5, gamma1_sq=0.2, gamma2_sq=0.1, tau_msl=None):
+def estimate_status(
+    time_s, tau_c, tau_das, ydot, window_s=None, gamma1_sq=None, gamma2_sq=None, tau_msl=None
+):
     """Cooperative status of a whole log (Eqs. 3-10, Table 1).
 
     Parameters
@@ -167,8 +226,10 @@ def estimate_status(time_s, tau_c, tau_das, ydot, window_s=0.5, gamma1_sq=0.2, g
     time_s : array, uniformly spaced and strictly increasing [s]
     tau_c, tau_das : arrays, contact and assist torque [N*m]
     ydot : array, lateral velocity of the vehicle [m/s]
-    window_s : float, Delta T of Eqs. 6-8 [s]; must be at least one sample step
-    gamma1_sq, gamma2_sq : float, the thresholds of Eqs. 9-10 [N*m^2/s]
+    window_s : float, optional, Delta T of Eqs. 6-8 [s]; at least one sample step. Default: the
+        settings' ``estimator.window_s``.
+    gamma1_sq, gamma2_sq : float, optional, the thresholds of Eqs. 9-10 [N*m^2/s]; default: the
+        settings' ``estimator.gamma1_sq`` and ``gamma2_sq``.
     tau_msl : array, optional, muscle torque [N*m] (simulation only): adds ``w_msl`` and the
         III-a / III-b split (``iii_cooperative``: True where state III and ``w_msl >= 0``).
 
@@ -176,6 +237,12 @@ def estimate_status(time_s, tau_c, tau_das, ydot, window_s=0.5, gamma1_sq=0.2, g
     -------
     StatusEstimate
     """
+    from coopsteer.config import EstimatorConfig
+
+    default = EstimatorConfig()
+    window_s = default.window_s if window_s is None else window_s
+    gamma1_sq = default.gamma1_sq if gamma1_sq is None else gamma1_sq
+    gamma2_sq = default.gamma2_sq if gamma2_sq is None else gamma2_sq
     t = _checked("time_s", time_s, None)
     n = t.shape[0]
     dt = _uniform_step(t)
@@ -192,4 +259,4 @@ def estimate_status(time_s, tau_c, tau_das, ydot, window_s=0.5, gamma1_sq=0.2, g
     if tau_msl is None:
         return StatusEstimate(t, w_c, w_das, state)
     w_msl = sliding_mean(_checked("tau_msl", tau_msl, n) * ydot_arr, n_win)
-    return StatusEstimate(t, w_c, w_das, state, w_msl, (state == STATE_III) & (w_msl >= 0))
+    return StatusEstimate(t, w_c, w_das, state, w_msl, (state == Status.III) & (w_msl >= 0))

@@ -8,6 +8,20 @@ paper) further lanes lie to the right (negative y); with ``"right"`` they lie to
 import math
 
 from coopsteer._jit import jit
+from coopsteer.records import record_dtype
+
+#: The road's parameter record ``p.road``.
+PARAMS = (
+    ("lane_width_m", "f8", "m", "lane width"),
+    ("side", "f8", "-", "direction (sign of y) in which lane indices grow"),
+    ("n_lanes", "i8", "-", "number of lanes"),
+)
+PARAMS_DTYPE = record_dtype(PARAMS)
+
+
+def road_params(rd) -> dict[str, float]:
+    """The values of ``p.road`` from the road settings (``coopsteer.config.RoadConfig``)."""
+    return dict(lane_width_m=rd.lane_width_m, side=side_sign(rd.traffic_side), n_lanes=rd.n_lanes)
 
 
 def side_sign(traffic_side: str) -> float:

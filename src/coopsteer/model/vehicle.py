@@ -13,11 +13,65 @@ The optional saturating tyre limits each axle force to mu * (its static load) wi
 keeping the linear slope at small slip angles.
 """
 
+from __future__ import annotations
+
 import math
 
 from coopsteer._jit import jit
+from coopsteer.records import record_dtype
 
 GRAVITY_MPS2 = 9.81
+
+#: The vehicle's parameter record ``p.vehicle`` (name, dtype, unit, meaning).
+PARAMS = (
+    ("speed_mps", "f8", "m/s", "constant forward speed V"),
+    ("inv_speed_s_per_m", "f8", "s/m", "1 / V"),
+    ("inv_mass_per_kg", "f8", "1/kg", "1 / m"),
+    ("inv_yaw_inertia_per_kgm2", "f8", "1/(kg*m^2)", "1 / I_z"),
+    ("lf_m", "f8", "m", "CG to front axle"),
+    ("lr_m", "f8", "m", "CG to rear axle"),
+    ("cf_n_per_rad", "f8", "N/rad", "front axle cornering stiffness"),
+    ("cr_n_per_rad", "f8", "N/rad", "rear axle cornering stiffness"),
+    ("saturating", "i8", "-", "1: tanh-saturating tyre, 0: linear"),
+    ("fyf_max_n", "f8", "N", "front axle force limit mu * static load (saturating tyre)"),
+    ("fyr_max_n", "f8", "N", "rear axle force limit mu * static load (saturating tyre)"),
+    ("steering_ratio", "f8", "-", "G_s: wheel angle / road-wheel angle"),
+    ("aligning_gain_m", "f8", "m", "trail * eta_feel / G_s: aligning torque at the wheel per N of F_yf"),
+    ("viscosity_nms_per_rad", "f8", "N*m*s/rad", "b_v: simulator viscosity on the wheel"),
+)
+#: The vehicle's state record ``s.vehicle``: pose and velocities in the road frame (ISO 8855).
+STATE = (
+    ("x", "f8", "m", "CG position along the road"),
+    ("y", "f8", "m", "CG lateral position, y to the left"),
+    ("psi", "f8", "rad", "heading relative to the road"),
+    ("vy", "f8", "m/s", "body-frame lateral velocity"),
+    ("r", "f8", "rad/s", "yaw rate"),
+    ("ydot", "f8", "m/s", "road-frame lateral velocity of the CG"),
+    ("f_yf", "f8", "N", "front axle lateral force"),
+)
+PARAMS_DTYPE = record_dtype(PARAMS)
+STATE_DTYPE = record_dtype(STATE)
+
+
+def vehicle_params(v) -> dict[str, float]:
+    """The values of ``p.vehicle`` from the vehicle settings (``coopsteer.config.VehicleConfig``)."""
+    load_f = v.mass_kg * GRAVITY_MPS2 * v.lr_m / v.wheelbase_m
+    return dict(
+        speed_mps=v.speed_mps,
+        inv_speed_s_per_m=1.0 / v.speed_mps,
+        inv_mass_per_kg=1.0 / v.mass_kg,
+        inv_yaw_inertia_per_kgm2=1.0 / v.yaw_inertia_kgm2,
+        lf_m=v.lf_m,
+        lr_m=v.lr_m,
+        cf_n_per_rad=v.cf_n_per_rad,
+        cr_n_per_rad=v.cr_n_per_rad,
+        saturating=int(v.tyre == "saturating"),
+        fyf_max_n=v.friction_coefficient * load_f,
+        fyr_max_n=v.friction_coefficient * (v.mass_kg * GRAVITY_MPS2 - load_f),
+        steering_ratio=v.steering_ratio,
+        aligning_gain_m=v.trail_m * v.feel_factor / v.steering_ratio,
+        viscosity_nms_per_rad=v.viscosity_nms_per_rad,
+    )
 
 
 @jit
@@ -32,13 +86,13 @@ def axle_force(stiffness, alpha, saturating, f_max):
 def tyre_forces(vy, r, delta, p):
     """Front and rear axle lateral forces [N] for road-wheel angle ``delta`` [rad].
 
-    ``p`` holds ``inv_speed`` (1 / V), ``lf_m, lr_m, cf, cr, saturating, fyf_max, fyr_max``.
+    ``p`` is the vehicle's parameter record ``p.vehicle``.
     """
-    alpha_f = delta - (vy + p.lf_m * r) * p.inv_speed
-    alpha_r = -(vy - p.lr_m * r) * p.inv_speed
+    alpha_f = delta - (vy + p.lf_m * r) * p.inv_speed_s_per_m
+    alpha_r = -(vy - p.lr_m * r) * p.inv_speed_s_per_m
     return (
-        axle_force(p.cf, alpha_f, p.saturating, p.fyf_max),
-        axle_force(p.cr, alpha_r, p.saturating, p.fyr_max),
+        axle_force(p.cf_n_per_rad, alpha_f, p.saturating, p.fyf_max_n),
+        axle_force(p.cr_n_per_rad, alpha_r, p.saturating, p.fyr_max_n),
     )
 
 
@@ -47,10 +101,21 @@ def aligning_torque(f_yf, theta_dot, p):
     """Torque from the vehicle on the steering wheel [N*m], tau_v of Eq. 1.
 
     Aligning moment ``trail * F_yf`` brought through the steering ratio, scaled by the
-    steering-feel factor (``p.aligning_gain`` = trail * eta / G_s, computed once per trial), plus
-    simulator viscosity ``b_v * theta_dot``.
+    steering-feel factor (``p.aligning_gain_m`` = trail * eta / G_s, computed once per trial),
+    plus simulator viscosity ``b_v * theta_dot``; ``p`` is ``p.vehicle``.
     """
-    return -p.aligning_gain * f_yf - p.viscosity * theta_dot
+    return -p.aligning_gain_m * f_yf - p.viscosity_nms_per_rad * theta_dot
+
+
+@jit
+def advance_vehicle(s, p, theta, dt):
+    """Move the vehicle state ``s`` (``s.vehicle``) over ``dt`` [s] at wheel angle ``theta`` [rad].
+
+    The road-wheel angle is theta / G_s; the front force is kept for the aligning torque.
+    """
+    f_yf, f_yr = tyre_forces(s.vy, s.r, theta / p.steering_ratio, p)
+    s.f_yf = f_yf
+    s.x, s.y, s.psi, s.vy, s.r, s.ydot = integrate_vehicle(s.x, s.y, s.psi, s.vy, s.r, f_yf, f_yr, p, dt)
 
 
 @jit
@@ -65,18 +130,29 @@ def integrate_vehicle(x, y, psi, vy, r, f_yf, f_yr, p, dt):
 
     Returns the new ``(x, y, psi, vy, r, ydot)``, ``ydot`` the new road-frame lateral velocity;
     velocities are updated first and the new ones move the pose, which keeps the steady state
-    of the continuous model exactly.
+    of the continuous model exactly. ``p`` is ``p.vehicle``.
     """
     v = p.speed_mps
-    vy_new = vy + dt * ((f_yf + f_yr) * p.inv_mass - v * r)
-    r_new = r + dt * (p.lf_m * f_yf - p.lr_m * f_yr) * p.inv_yaw_inertia
+    vy_new = vy + dt * ((f_yf + f_yr) * p.inv_mass_per_kg - v * r)
+    r_new = r + dt * (p.lf_m * f_yf - p.lr_m * f_yr) * p.inv_yaw_inertia_per_kgm2
     psi_new = psi + dt * r_new
     c, s = math.cos(psi_new), math.sin(psi_new)
     ydot = v * s + vy_new * c
     return x + dt * (v * c - vy_new * s), y + dt * ydot, psi_new, vy_new, r_new, ydot
 
 
-def understeer_gradient(mass_kg, lf_m, lr_m, cf, cr):
+def aligning_gradient(v) -> float:
+    """Steady-state aligning torque felt at the wheel per wheel angle [N*m/rad].
+
+    tau_v / theta = eta * trail * (m l_r / L) * V^2 / (L + K_us V^2) / G_s^2 on the linear model;
+    ``v`` is the vehicle settings.
+    """
+    k_us = understeer_gradient(v.mass_kg, v.lf_m, v.lr_m, v.cf_n_per_rad, v.cr_n_per_rad)
+    per_delta = v.speed_mps**2 / (v.wheelbase_m + k_us * v.speed_mps**2)
+    return v.feel_factor * v.trail_m * v.mass_kg * v.lr_m / v.wheelbase_m * per_delta / v.steering_ratio**2
+
+
+def understeer_gradient(mass_kg: float, lf_m: float, lr_m: float, cf: float, cr: float) -> float:
     """Understeer gradient K_us [rad/(m/s^2)] = m/L * (l_r/C_f - l_f/C_r)."""
     return mass_kg / (lf_m + lr_m) * (lr_m / cf - lf_m / cr)
 

@@ -21,12 +21,40 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from coopsteer._jit import jit
 from coopsteer.config import ConfigError, _describe
+from coopsteer.records import record_dtype
 
+#: One other vehicle as the compiled step sees it (SI units).
 TRAFFIC_DTYPE = np.dtype(
     [("x0", "f8"), ("speed", "f8"), ("lane", "i8"), ("length", "f8"), ("head", "i8"), ("min_gap", "f8")]
 )
-HOST_LENGTH_M = 4.8
-VEHICLE_WIDTH_M = 1.8
+#: The scenario's parameter record ``p.scenario``.
+PARAMS = (
+    ("visibility_m", "f8", "m", "an other vehicle is seen only within this CG distance"),
+    ("settle_s", "f8", "s", "driving on, home, after the last vehicle is passed"),
+    ("passed_margin_m", "f8", "m", "how far behind the host every vehicle must be to count as passed"),
+    ("host_length_m", "f8", "m", "length of the host vehicle"),
+    ("vehicle_width_m", "f8", "m", "width of every vehicle (lateral overlap test)"),
+)
+#: What the host's driver sees of the traffic, ``s.traffic``.
+STATE = (
+    ("gap_ahead", "f8", "m", "CG gap to the nearest visible vehicle ahead in the host's lane; NaN if none"),
+    (
+        "gap_beside",
+        "f8",
+        "m",
+        "signed CG gap to the nearest visible vehicle in an adjacent lane; NaN if none",
+    ),
+    ("lane_gap", "f8", "m", "CG gap to the nearest visible vehicle ahead in the driver's chosen lane"),
+    ("lane_closing", "f8", "m/s", "closing speed on that vehicle"),
+    ("return_behind", "f8", "m", "nearest vehicle behind in the lane to return to; inf if none"),
+    ("return_ahead", "f8", "m", "nearest vehicle ahead in the lane to return to; inf if none"),
+    ("collision", "i8", "-", "1 while the host overlaps another vehicle"),
+    ("n_collisions", "i8", "-", "samples with a collision so far"),
+    ("passed_t", "f8", "s", "when the host was last found home with every vehicle passed; NaN if not"),
+    ("done", "i8", "-", "1 when the scenario has ended"),
+)
+PARAMS_DTYPE = record_dtype(PARAMS)
+STATE_DTYPE = record_dtype(STATE)
 BUNDLED = ("A", "B")
 
 
@@ -56,6 +84,11 @@ class Scenario(BaseModel):
     visibility_m: float = Field(80.0, gt=0, le=1000)
     settle_s: float = Field(10.0, ge=0, le=120, description="driving on after the last vehicle is passed")
     max_duration_s: float = Field(900.0, gt=0, le=7200)
+    passed_margin_m: float = Field(
+        10.0, ge=0, le=1000, description="every vehicle this far behind the host counts as passed [m]"
+    )
+    host_length_m: float = Field(4.8, gt=0, le=25, description="length of the host vehicle [m]")
+    vehicle_width_m: float = Field(1.8, gt=0, le=5, description="width of every vehicle [m]")
     vehicle: tuple[Vehicle, ...] = Field(default=(), description="the other vehicles")
 
     @model_validator(mode="after")
@@ -86,7 +119,9 @@ class Scenario(BaseModel):
                     f"scenario '{self.name}': vehicle '{v.id}' is in lane {v.lane}, but the road has "
                     f"{n_lanes} lanes (0 to {n_lanes - 1})"
                 )
-        bodies = [("host", 0.0, 0, HOST_LENGTH_M)] + [(v.id, v.x_m, v.lane, v.length_m) for v in self.vehicle]
+        bodies = [("host", 0.0, 0, self.host_length_m)] + [
+            (v.id, v.x_m, v.lane, v.length_m) for v in self.vehicle
+        ]
         for i, (a, xa, la, lna) in enumerate(bodies):
             for b, xb, lb, lnb in bodies[i + 1 :]:
                 if la == lb and abs(xa - xb) < 0.5 * (lna + lnb):
@@ -94,6 +129,16 @@ class Scenario(BaseModel):
                         f"scenario '{self.name}': '{a}' and '{b}' overlap at the start "
                         f"(lane {la}, x = {xa} m and {xb} m); move one of them"
                     )
+
+    def params(self) -> dict[str, float]:
+        """The values of ``p.scenario``."""
+        return dict(
+            visibility_m=self.visibility_m,
+            settle_s=self.settle_s,
+            passed_margin_m=self.passed_margin_m,
+            host_length_m=self.host_length_m,
+            vehicle_width_m=self.vehicle_width_m,
+        )
 
     def traffic_array(self, n_lanes: int) -> np.ndarray:
         """The other vehicles as a structured array (SI units) for the compiled step."""

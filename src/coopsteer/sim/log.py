@@ -19,39 +19,104 @@ import pyarrow.parquet as pq
 
 from coopsteer.errors import UserError
 
-#: (name, numpy dtype, unit, meaning) for every column of a trial log, in file order.
-COLUMNS: tuple[tuple[str, str, str, str], ...] = (
-    ("t", "f8", "s", "time since the start of the trial"),
-    ("x", "f8", "m", "longitudinal position of the host vehicle's CG along the road"),
-    ("y", "f8", "m", "lateral position of the CG, ISO 8855 (y to the left); travel-lane centre is 0"),
-    ("ydot", "f8", "m/s", "lateral velocity of the CG in the road frame"),
-    ("psi", "f8", "rad", "heading relative to the road, counter-clockwise positive"),
-    ("yaw_rate", "f8", "rad/s", "yaw rate"),
-    ("theta", "f8", "rad", "steering-wheel angle, positive steers left"),
-    ("theta_dot", "f8", "rad/s", "steering-wheel angular velocity"),
-    ("tau_c", "f8", "N*m", "contact torque between hand and wheel (Eq. 2), as a sensor sees it"),
-    ("tau_msl", "f8", "N*m", "driver muscle torque (known in simulation only; NaN from a real person)"),
-    ("tau_das", "f8", "N*m", "assist motor torque (Eq. 11)"),
-    ("tau_v", "f8", "N*m", "torque from the vehicle: self-aligning torque and simulator viscosity"),
+#: (name, numpy dtype, unit, meaning, source) for every column of a trial log, in file order.
+#: ``source`` is the field of the closed loop's state record the column is copied from (or a
+#: function of the state and params, for a derived column): row k holds the state at time
+#: t_k — the plant there, the torques that acted on the wheel over the step that ended there
+#: (what sensors read at t_k), and what the estimator, the assist and the driver made of it.
+COLUMNS: tuple[tuple[str, str, str, str, str], ...] = (
+    ("t", "f8", "s", "time since the start of the trial", "run.t"),
+    ("x", "f8", "m", "longitudinal position of the host vehicle's CG along the road", "vehicle.x"),
+    (
+        "y",
+        "f8",
+        "m",
+        "lateral position of the CG, ISO 8855 (y to the left); travel-lane centre is 0",
+        "vehicle.y",
+    ),
+    ("ydot", "f8", "m/s", "lateral velocity of the CG in the road frame", "vehicle.ydot"),
+    ("psi", "f8", "rad", "heading relative to the road, counter-clockwise positive", "vehicle.psi"),
+    ("yaw_rate", "f8", "rad/s", "yaw rate", "vehicle.r"),
+    ("theta", "f8", "rad", "steering-wheel angle, positive steers left", "wheel.theta"),
+    ("theta_dot", "f8", "rad/s", "steering-wheel angular velocity", "wheel.theta_dot"),
+    (
+        "tau_c",
+        "f8",
+        "N*m",
+        "contact torque between hand and wheel (Eq. 2), as a sensor sees it",
+        "wheel.tau_c",
+    ),
+    (
+        "tau_msl",
+        "f8",
+        "N*m",
+        "driver muscle torque (known in simulation only; NaN from a real person)",
+        "wheel.tau_msl",
+    ),
+    ("tau_das", "f8", "N*m", "assist motor torque (Eq. 11)", "wheel.tau_das"),
+    (
+        "tau_v",
+        "f8",
+        "N*m",
+        "torque from the vehicle: self-aligning torque and simulator viscosity",
+        "wheel.tau_v",
+    ),
     (
         "tau_motor",
         "f8",
         "N*m",
         "torque sent to the wheel's motor after the safety limiter (real time; NaN offline)",
+        "hand.tau_motor",
     ),
-    ("y_d", "f8", "m", "assist target lane centre (for 'none': centre of the lane the CG is in)"),
-    ("K", "f8", "N*m/m", "assist gain K(w_das) (Eq. 12); 0 for 'none'"),
-    ("e", "f8", "m", "lateral error y_d - y"),
-    ("w_c", "f8", "N*m^2/s", "pseudo-work of the contact torque (Eq. 6)"),
-    ("w_das", "f8", "N*m^2/s", "pseudo-work of the assist torque (Eq. 8)"),
-    ("w_msl", "f8", "N*m^2/s", "pseudo-work of the muscle torque (Eq. 7); NaN where tau_msl is unknown"),
-    ("state", "i1", "-", "cooperative status, Table 1: 1 = I, 2 = II, 3 = III, 4 = IV"),
-    ("tlc", "f8", "s", "time to line crossing (Eq. 15) to the marker the CG moves towards; inf if none"),
-    ("gap_ahead", "f8", "m", "CG gap to the nearest vehicle ahead in the host's lane; NaN if none visible"),
-    ("gap_beside", "f8", "m", "signed CG gap to the nearest vehicle in the adjacent lane; NaN if none"),
-    ("y_ref", "f8", "m", "the driver's own lateral reference (virtual driver; NaN for a person)"),
-    ("maneuver", "i1", "-", "driver's tactical state: 0 keep lane, 1 changing lane"),
-    ("collision", "i1", "-", "1 while the host overlaps another vehicle"),
+    (
+        "y_d",
+        "f8",
+        "m",
+        "assist target lane centre (for 'none': centre of the lane the CG is in)",
+        "assist.y_d",
+    ),
+    ("K", "f8", "N*m/m", "assist gain K(w_das) (Eq. 12); 0 for 'none'", "assist.K"),
+    ("e", "f8", "m", "lateral error y_d - y", "assist.e"),
+    ("w_c", "f8", "N*m^2/s", "pseudo-work of the contact torque (Eq. 6)", "estimator.w_c"),
+    ("w_das", "f8", "N*m^2/s", "pseudo-work of the assist torque (Eq. 8)", "estimator.w_das"),
+    (
+        "w_msl",
+        "f8",
+        "N*m^2/s",
+        "pseudo-work of the muscle torque (Eq. 7); NaN where tau_msl is unknown",
+        "estimator.w_msl",
+    ),
+    ("state", "i1", "-", "cooperative status, Table 1: 1 = I, 2 = II, 3 = III, 4 = IV", "estimator.status"),
+    (
+        "tlc",
+        "f8",
+        "s",
+        "time to line crossing (Eq. 15) to the marker the CG moves towards; inf if none",
+        "time_to_marker(s, p)",
+    ),
+    (
+        "gap_ahead",
+        "f8",
+        "m",
+        "CG gap to the nearest vehicle ahead in the host's lane; NaN if none visible",
+        "traffic.gap_ahead",
+    ),
+    (
+        "gap_beside",
+        "f8",
+        "m",
+        "signed CG gap to the nearest vehicle in the adjacent lane; NaN if none",
+        "traffic.gap_beside",
+    ),
+    (
+        "y_ref",
+        "f8",
+        "m",
+        "the driver's own lateral reference (virtual driver; NaN for a person)",
+        "driver.y_ref",
+    ),
+    ("maneuver", "i1", "-", "driver's tactical state: 0 keep lane, 1 changing lane", "driver.mode"),
+    ("collision", "i1", "-", "1 while the host overlaps another vehicle", "traffic.collision"),
 )
 
 NAMES: tuple[str, ...] = tuple(c[0] for c in COLUMNS)

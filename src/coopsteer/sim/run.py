@@ -1,67 +1,59 @@
 """Offline runs: one trial or a batch of trials through the compiled closed-loop step.
 
-A :class:`Trial` bundles what the step needs (state, params, traffic, buffers, noise); its
-random numbers all come from one seed. :func:`run_trial` simulates it to the end and
-returns a :class:`TrialResult` with ``.to_pandas()``, ``.plot()`` and ``.save()``.
+A :class:`Trial` is an immutable description — settings, participant, scenario, seed. Each
+run builds a fresh :class:`Context` from it (the state, buffers and random numbers the step
+mutates; Drake's System / Context split), so a trial runs any number of times with identical
+results. :func:`run_trial` simulates it to the end and returns a :class:`TrialResult` with
+``.to_pandas()``, ``.plot()`` and ``.save()``.
 """
 
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numba
 import numpy as np
-import pandas as pd
 
 from coopsteer import __version__
 from coopsteer._jit import borrowed, jit
-from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.tlc import approaching_marker
+from coopsteer.codes import Condition, HandSource
 from coopsteer.config import Settings, check_seed
 from coopsteer.driver.population import Participant
 from coopsteer.estimation.cooperative import window_rings
 from coopsteer.scenario.traffic import Scenario
-from coopsteer.sim.log import LOG_DTYPE, to_frame, write_parquet
-from coopsteer.sim.params import VIRTUAL, initial_state, pack_params
-from coopsteer.sim.step import step
+from coopsteer.sim.log import COLUMNS, LOG_DTYPE, to_frame, write_parquet
+from coopsteer.sim.params import initial_state, pack_params
+from coopsteer.sim.step import decide, step
 
 
 @jit
-def write_row(log, i, s, p):
-    """Copy the logged quantities of state ``s`` into row ``i`` of the structured log.
+def time_to_marker(s, p):
+    """TLC [s] (Eq. 15) to the marker the CG moves towards, for the log of every condition."""
+    r = p.road
+    return approaching_marker(s.vehicle.y, s.vehicle.ydot, r.lane_width_m, r.side, r.n_lanes)[0]
 
-    The time to line crossing (Eq. 15) is computed here, for every condition, from the logged
-    position and lateral velocity (the TLC assist computes it for itself every step).
+
+def _row_writer():
+    """``write_row(log, i, s, p)``, compiled, copying each column from its source in the schema.
+
+    The schema (:data:`coopsteer.sim.log.COLUMNS`) owns the mapping from state to row; the
+    function is generated from it, so a column is declared in one place only.
     """
-    r = log[i]
-    r.t = s.t
-    r.x = s.x
-    r.y = s.y
-    r.ydot = s.ydot
-    r.psi = s.psi
-    r.yaw_rate = s.r
-    r.theta = s.theta
-    r.theta_dot = s.theta_dot
-    r.tau_c = s.tau_c
-    r.tau_msl = s.tau_msl
-    r.tau_das = s.tau_das
-    r.tau_v = s.tau_v
-    r.tau_motor = s.tau_motor
-    r.y_d = s.y_d
-    r.K = s.K
-    r.e = s.e
-    r.w_c = s.w_c
-    r.w_das = s.w_das
-    r.w_msl = s.w_msl
-    r.state = s.status
-    r.tlc = approaching_marker(s.y, s.ydot, p.lane_width, p.side, p.n_lanes)[0]
-    r.gap_ahead = s.gap_ahead
-    r.gap_beside = s.gap_beside
-    r.y_ref = s.y_ref
-    r.maneuver = s.mode
-    r.collision = s.collision
+    body = "\n".join(
+        f"    r.{name} = {src}" if src.endswith(")") else f"    r.{name} = s.{src}"
+        for name, _, _, _, src in COLUMNS
+    )
+    source = f"def write_row(log, i, s, p):\n    r = log[i]\n{body}\n"
+    namespace = {"time_to_marker": time_to_marker}
+    exec(compile(source, "<coopsteer.sim.log.COLUMNS>", "exec"), namespace)
+    return numba.njit(nogil=True, error_model="numpy")(namespace["write_row"])
+
+
+write_row = _row_writer()
 
 
 @jit
@@ -71,10 +63,18 @@ def borrow(traffic, rings, delay, noise, sensor):
 
 
 @jit
+def begin(state, params, traffic, rings, delay, noise, sensor):
+    """Complete the state at t = 0: everyone perceives and decides once (``sim.step.decide``)."""
+    traffic, rings, delay, noise, sensor = borrow(traffic, rings, delay, noise, sensor)
+    decide(state[0], params[0], traffic, rings, delay, noise, sensor)
+
+
+@jit
 def simulate(state, params, traffic, rings, delay, noise, sensor, log):
     """Run the step until the scenario ends or ``max_steps``; log every ``log_every`` steps.
 
-    Returns the number of log rows written (row 0 is t = 0).
+    ``state`` must be complete at its time (:func:`begin`). Returns the number of log rows
+    written (row 0 is the state given).
     """
     s = state[0]
     p = params[0]
@@ -83,13 +83,13 @@ def simulate(state, params, traffic, rings, delay, noise, sensor, log):
     n = 0
     write_row(log, n, s, p)
     n += 1
-    next_row = s.k + p.log_every
-    while s.done == 0 and s.k < p.max_steps:
+    next_row = s.run.k + p.run.log_every
+    while s.traffic.done == 0 and s.run.k < p.run.max_steps:
         step(s, p, traffic, rings, delay, noise, sensor)
-        if s.k == next_row and n < log.shape[0]:
+        if s.run.k == next_row and n < log.shape[0]:
             write_row(log, n, s, p)
             n += 1
-            next_row += p.log_every
+            next_row += p.run.log_every
     return n
 
 
@@ -106,43 +106,99 @@ def advance(state, params, traffic, rings, delay, noise, sensor, n_steps):
 def trial_seed(seed: int, participant: str, scenario: str, condition: str) -> np.random.SeedSequence:
     """The seed sequence of one trial, derived from the study seed and the trial's identity."""
     words = tuple(ord(c) for c in f"{participant}|{scenario}")
-    return np.random.SeedSequence(check_seed(seed), spawn_key=(CONDITION_CODES[condition], *words))
+    return np.random.SeedSequence(check_seed(seed), spawn_key=(Condition.from_key(condition), *words))
+
+
+def records(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The structured arrays as the step wants them: as they are when compiled, and as
+    ``np.recarray`` views (attribute access to fields) when numba is disabled."""
+    if numba.config.DISABLE_JIT:
+        return tuple(a.view(np.recarray) for a in arrays)
+    return arrays
 
 
 @dataclass
+class Context:
+    """What one run of a trial mutates: state, pseudo-work rings, delay line, random numbers.
+
+    ``arrays`` gives them in the order the compiled entry points take them.
+    """
+
+    state: np.ndarray
+    params: np.ndarray
+    traffic: np.ndarray
+    rings: np.ndarray
+    delay: np.ndarray
+    noise: np.ndarray
+    sensor: np.ndarray
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """(state, params, traffic, rings, delay, noise, sensor) as the compiled code takes them."""
+        return records(self.state, self.params, self.traffic) + (
+            self.rings,
+            self.delay,
+            self.noise,
+            self.sensor,
+        )
+
+    def begin(self) -> Context:
+        """Complete the state at t = 0 (everyone decides once); returns the context."""
+        begin(*self.arrays)
+        return self
+
+
+@dataclass(frozen=True)
 class Trial:
-    """Everything the compiled step needs for one trial, built from settings and one seed."""
+    """An immutable description of one trial: settings, participant, scenario, one seed.
+
+    :meth:`context` builds what a run mutates, afresh each time.
+    """
 
     settings: Settings
     participant: Participant
     scenario: Scenario
     seed: int
-    hand_source: int = VIRTUAL
+    hand_source: int = HandSource.VIRTUAL
     duration_s: float | None = None
-    state: np.ndarray = field(init=False)
-    params: np.ndarray = field(init=False)
-    traffic: np.ndarray = field(init=False)
-    rings: np.ndarray = field(init=False)
-    delay: np.ndarray = field(init=False)
-    noise: np.ndarray = field(init=False)
-    sensor: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
-        cond = self.settings.assist.condition
-        self.params = pack_params(
-            self.settings, self.participant, self.scenario, self.hand_source, self.duration_s
+        check_seed(self.seed)
+        self.scenario.check_against(self.settings.road.n_lanes)
+
+    @cached_property
+    def params(self) -> np.ndarray:
+        """The params record (read-only: runs share it)."""
+        rec = pack_params(self.settings, self.participant, self.scenario, self.hand_source, self.duration_s)
+        rec.flags.writeable = False
+        return rec
+
+    @property
+    def condition(self) -> str:
+        """The assist condition of this trial (``"none"``, ``"gain_tuned"``, ``"tlc"``)."""
+        return self.settings.assist.condition
+
+    def context(self, params: np.ndarray | None = None) -> Context:
+        """A fresh context for one run (``params``: a modified copy of :attr:`params`, if given)."""
+        p = self.params if params is None else params
+        run, drv = p[0]["run"], p[0]["driver"]
+        rng = np.random.default_rng(
+            trial_seed(self.seed, self.participant.id, self.scenario.name, self.condition)
         )
-        p = self.params[0]
-        self.state = initial_state(self.params)
-        self.traffic = self.scenario.traffic_array(self.settings.road.n_lanes)
-        self.rings = window_rings(3, int(p["n_window"]))
-        self.delay = np.zeros((int(p["d_delay_n"]) + 1, 2))
-        rng = np.random.default_rng(trial_seed(self.seed, self.participant.id, self.scenario.name, cond))
-        n_ticks = int(p["max_steps"]) // int(p["driver_every"]) + 2
-        self.noise = rng.standard_normal((n_ticks, 2))
+        n_ticks = int(run["max_steps"]) // int(run["driver_every"]) + 2
+        noise = rng.standard_normal((n_ticks, 2))
         est = self.settings.estimator
         noisy = est.tau_c_noise_nm > 0 or est.ydot_noise_mps > 0
-        self.sensor = rng.standard_normal((int(p["max_steps"]) + 1, 2)) if noisy else np.zeros((0, 2))
+        sensor = rng.standard_normal((int(run["max_steps"]) + 1, 2)) if noisy else np.zeros((0, 2))
+        return Context(
+            state=initial_state(p),
+            params=p,
+            traffic=self.scenario.traffic_array(self.settings.road.n_lanes),
+            rings=window_rings(3, int(p[0]["estimator"]["n_window"])),
+            delay=np.zeros((int(drv["delay_n"]) + 1, 2)),
+            noise=noise,
+            sensor=sensor,
+        )
 
     def metadata(self) -> dict:
         """Settings, seed, identity and version, as stored beside the log."""
@@ -150,7 +206,7 @@ class Trial:
             "version": __version__,
             "seed": self.seed,
             "scenario": self.scenario.name,
-            "condition": self.settings.assist.condition,
+            "condition": self.condition,
             "participant": self.participant.id,
             "participant_params": self.participant.as_dict(),
             "settings": self.settings.model_dump(mode="json"),
@@ -165,7 +221,8 @@ class TrialResult:
     log: np.ndarray
     meta: dict
 
-    def to_pandas(self) -> pd.DataFrame:
+    def to_pandas(self):
+        """The log as a DataFrame with the schema's columns."""
         return to_frame(self.log)
 
     def save(self, path: str | Path) -> Path:
@@ -183,32 +240,24 @@ class TrialResult:
         return bool(self.meta.get("completed"))
 
 
-def records(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The structured arrays as the step wants them: as they are when compiled, and as
-    ``np.recarray`` views (attribute access to fields) when numba is disabled."""
-    if numba.config.DISABLE_JIT:
-        return tuple(a.view(np.recarray) for a in arrays)
-    return arrays
-
-
 def run_trial(trial: Trial) -> TrialResult:
-    """Simulate ``trial`` to its end through the compiled step.
+    """Simulate ``trial`` to its end through the compiled step, in a fresh context.
 
     The log is the first ``n`` rows of a buffer sized for ``max_steps``; the rows after them are
     never written, so the operating system never backs them with memory.
     """
-    p = trial.params[0]
-    log = np.empty(int(p["max_steps"]) // int(p["log_every"]) + 2, dtype=LOG_DTYPE)
-    state, params, traffic, rec_log = records(trial.state, trial.params, trial.traffic, log)
-    n = simulate(state, params, traffic, trial.rings, trial.delay, trial.noise, trial.sensor, rec_log)
-    s = trial.state[0]
+    ctx = trial.context().begin()
+    run = ctx.params[0]["run"]
+    log = np.empty(int(run["max_steps"]) // int(run["log_every"]) + 2, dtype=LOG_DTYPE)
+    n = simulate(*ctx.arrays, records(log)[0])
+    s = ctx.state[0]
     meta = trial.metadata()
     meta.update(
-        completed=bool(s["done"]),
-        duration_s=float(s["t"]),
-        collisions=int(s["n_collisions"]),
-        lane_changes=int(s["lane_changes"]),
-        steps=int(s["k"]),
+        completed=bool(s["traffic"]["done"]),
+        duration_s=float(s["run"]["t"]),
+        collisions=int(s["traffic"]["n_collisions"]),
+        lane_changes=int(s["driver"]["lane_changes"]),
+        steps=int(s["run"]["k"]),
     )
     return TrialResult(log[:n], meta)
 
@@ -217,13 +266,11 @@ def run_batch(trials: list[Trial], threads: int = 1) -> list[TrialResult]:
     """Simulate several trials in this process; results in the order of ``trials``.
 
     With ``threads`` > 1 the trials run on that many threads at once (the compiled loop releases
-    the GIL, so they use as many cores). Each trial owns its state and buffers, so a batch must
-    not hold the same :class:`Trial` twice; a trial's result does not depend on ``threads``.
+    the GIL, so they use as many cores). Each run has its own context, so a batch may hold the
+    same :class:`Trial` more than once; a trial's result does not depend on ``threads``.
     """
     if threads < 1:
         raise ValueError(f"threads = {threads}; give 1 or more")
-    if len({id(t) for t in trials}) != len(trials):
-        raise ValueError("the batch holds one Trial more than once; build a Trial per run")
     if threads == 1:
         return [run_trial(t) for t in trials]
     with ThreadPoolExecutor(max_workers=threads) as pool:

@@ -1,25 +1,28 @@
 """The one closed-loop step, in the order of Fig. 1 of the paper.
 
-traffic and the driver's perception at t -> driver muscle torque -> cooperative-status
-update -> assist gain, target lane, assist torque -> steering wheel and arm integrate ->
-vehicle integrates. Offline runs, batches, sweeps and the real-time loop all call
-:func:`step`; only the clock and the source of the hand torque differ (``p.hand_source``).
+An instant t is complete when the plant is there and everyone has decided at it: traffic and
+the driver's perception -> cooperative-status update -> assist gain, target lane and torque
+-> driver muscle torque (:func:`decide`). :func:`step` moves the wheel, arm and vehicle on
+under those torques to t + dt and decides again, so the state after a step — and every log
+row — describes one instant. Offline runs, batches, sweeps and the real-time loop all call
+:func:`step`; only the clock and the source of the hand torque differ (``p.run.hand_source``).
 
-``s`` is the state record and ``p`` the params record of :mod:`coopsteer.sim.params`;
-``traffic`` the other vehicles (:data:`coopsteer.scenario.traffic.TRAFFIC_DTYPE`);
-``rings`` (3 x N) the pseudo-work windows of tau_c, tau_das, tau_msl; ``delay`` the driver's
-perception delay line; ``noise`` standard normals at the driver rate (wander, motor);
-``sensor`` standard normals at the step rate for measurement noise (or an empty array).
+``s`` is the state record and ``p`` the params record of :mod:`coopsteer.sim.params` (nested:
+``s.vehicle``, ``p.assist``, ...); ``traffic`` the other vehicles
+(:data:`coopsteer.scenario.traffic.TRAFFIC_DTYPE`); ``rings`` (3 x N) the pseudo-work
+windows of tau_c, tau_das, tau_msl; ``delay`` the driver's perception delay line; ``noise``
+standard normals at the driver rate (wander, motor); ``sensor`` standard normals at the step
+rate for measurement noise (or an empty array).
 """
 
 import math
 
 from coopsteer._jit import jit, jit_inline
-from coopsteer.assist import CONDITION_CODES
 from coopsteer.assist.gain import gain_value
 from coopsteer.assist.lane_change import intent_switch
 from coopsteer.assist.lkas import limit, lkas_torque, preview_error
 from coopsteer.assist.tlc import approaching_marker, tlc_switch
+from coopsteer.codes import Condition, HandSource, Maneuver
 from coopsteer.driver.neuromuscular import activation, arm_stiffness, muscle_torque
 from coopsteer.driver.steering import (
     compensatory_angle,
@@ -29,229 +32,241 @@ from coopsteer.driver.steering import (
     satisficed,
     smooth_wander,
 )
-from coopsteer.driver.tactical import CHANGE, KEEP, blend, may_return, reference_at, wants_to_overtake
-from coopsteer.estimation.cooperative import classify, pseudo_power, window_push
+from coopsteer.driver.tactical import blend, may_return, reference_at, wants_to_overtake
+from coopsteer.estimation.cooperative import update_estimate
 from coopsteer.model.road import lane_center, lane_of
-from coopsteer.model.steering import contact_torque, integrate_wheel, wheel_acceleration
-from coopsteer.model.vehicle import aligning_torque, integrate_vehicle, tyre_forces
-from coopsteer.scenario.traffic import HOST_LENGTH_M, VEHICLE_WIDTH_M, vehicle_x
-from coopsteer.sim.params import HAND_TORQUE, MEASURED_WHEEL, VIRTUAL
+from coopsteer.model.steering import advance_wheel
+from coopsteer.model.vehicle import advance_vehicle, aligning_torque
+from coopsteer.scenario.traffic import vehicle_x
 
-NONE, GAIN_TUNED, TLC = (CONDITION_CODES[c] for c in ("none", "gain_tuned", "tlc"))
-PASSED_MARGIN_M = 10.0
+
+@jit
+def overlaps(y, ov_lane, dx, ov_length, pr, ps):
+    """True when the host at lateral ``y`` [m] overlaps an other vehicle ``dx`` [m] ahead of it."""
+    lateral = abs(y - lane_center(ov_lane, pr.lane_width_m, pr.side)) < ps.vehicle_width_m
+    return lateral and abs(dx) < 0.5 * (ps.host_length_m + ov_length)
 
 
 @jit
 def perceive_traffic(s, p, traffic):
     """Gaps to the other vehicles at time t, collisions, and whether the scenario is done.
 
-    Done (``s.done = 1``): every vehicle is more than ``PASSED_MARGIN_M`` behind, and the host has
-    been home — back in the travel lane — for ``p.settle_s``.
+    Writes ``s.traffic``. Done: every vehicle is more than ``p.scenario.passed_margin_m`` behind,
+    and the host has been home — back in the travel lane — for ``p.scenario.settle_s``.
     """
-    host_lane = lane_of(s.y, p.lane_width, p.side, p.n_lanes)
-    back_lane = s.drv_lane - 1
-    s.gap_ahead = math.nan
-    s.gap_beside = math.nan
-    s.drv_gap = math.nan
-    s.drv_closing = 0.0
-    s.ret_behind = math.inf
-    s.ret_ahead = math.inf
-    s.collision = 0
+    st, pr, ps = s.traffic, p.road, p.scenario
+    y, x, t = s.vehicle.y, s.vehicle.x, s.run.t
+    host_lane = lane_of(y, pr.lane_width_m, pr.side, pr.n_lanes)
+    drv_lane = s.driver.lane
+    st.gap_ahead = math.nan
+    st.gap_beside = math.nan
+    st.lane_gap = math.nan
+    st.lane_closing = 0.0
+    st.return_behind = math.inf
+    st.return_ahead = math.inf
+    st.collision = 0
     last_dx = -math.inf
     for i in range(traffic.shape[0]):
         ov = traffic[i]
-        dx = vehicle_x(traffic, i, s.t, s.x) - s.x
+        dx = vehicle_x(traffic, i, t, x) - x
         last_dx = max(last_dx, dx)
-        if abs(dx) >= p.visibility:  # out of sight: neither seen nor touching
+        if abs(dx) >= ps.visibility_m:  # out of sight: neither seen nor touching
             continue
-        if abs(s.y - lane_center(ov.lane, p.lane_width, p.side)) < VEHICLE_WIDTH_M and abs(dx) < 0.5 * (
-            HOST_LENGTH_M + ov.length
-        ):
-            s.collision = 1
-        if ov.lane == host_lane and dx > 0.0 and not dx >= s.gap_ahead:
-            s.gap_ahead = dx
-        if abs(ov.lane - host_lane) == 1 and not abs(dx) >= abs(s.gap_beside):
-            s.gap_beside = dx
-        if ov.lane == s.drv_lane and dx > 0.0 and not dx >= s.drv_gap:
-            s.drv_gap = dx
-            s.drv_closing = p.speed_mps - ov.speed
-        if ov.lane == back_lane:
+        if overlaps(y, ov.lane, dx, ov.length, pr, ps):
+            st.collision = 1
+        if ov.lane == host_lane and dx > 0.0 and not dx >= st.gap_ahead:
+            st.gap_ahead = dx
+        if abs(ov.lane - host_lane) == 1 and not abs(dx) >= abs(st.gap_beside):
+            st.gap_beside = dx
+        if ov.lane == drv_lane and dx > 0.0 and not dx >= st.lane_gap:
+            st.lane_gap = dx
+            st.lane_closing = p.vehicle.speed_mps - ov.speed
+        if ov.lane == drv_lane - 1:
             if dx <= 0.0:
-                s.ret_behind = min(s.ret_behind, -dx)
+                st.return_behind = min(st.return_behind, -dx)
             else:
-                s.ret_ahead = min(s.ret_ahead, dx)
-    s.n_collisions += s.collision
+                st.return_ahead = min(st.return_ahead, dx)
+    st.n_collisions += st.collision
     # home: the virtual driver has finished its manoeuvres; a person's vehicle is in the travel lane
-    home = (s.mode == KEEP and s.drv_lane == 0) if p.hand_source == VIRTUAL else host_lane == 0
-    if home and last_dx < -PASSED_MARGIN_M:
-        if s.passed_t != s.passed_t:
-            s.passed_t = s.t
-        if s.t - s.passed_t >= p.settle_s:
-            s.done = 1
+    if p.run.hand_source == HandSource.VIRTUAL:
+        home = s.driver.mode == Maneuver.KEEP and drv_lane == 0
     else:
-        s.passed_t = math.nan
+        home = host_lane == 0
+    if home and last_dx < -ps.passed_margin_m:
+        if st.passed_t != st.passed_t:
+            st.passed_t = t
+        if t - st.passed_t >= ps.settle_s:
+            st.done = 1
+    else:
+        st.passed_t = math.nan
 
 
 @jit
-def start_lane_change(s, p, to_lane, y_seen, ydot_seen):
-    """Begin a minimum-jerk lane change from the perceived state to the centre of ``to_lane``."""
-    s.mode = CHANGE
-    s.lc_t0 = s.t
-    s.lc_from = y_seen
-    s.lc_v0 = ydot_seen
-    s.lc_to = lane_center(to_lane, p.lane_width, p.side)
-    s.drv_lane = to_lane
-    s.lane_changes += 1
+def start_lane_change(sd, pr, t, to_lane, y_seen, ydot_seen):
+    """Begin a minimum-jerk lane change of ``s.driver`` from the perceived state to ``to_lane``."""
+    sd.mode = Maneuver.CHANGE
+    sd.lc_t0 = t
+    sd.lc_from = y_seen
+    sd.lc_v0 = ydot_seen
+    sd.lc_to = lane_center(to_lane, pr.lane_width_m, pr.side)
+    sd.lane = to_lane
+    sd.lane_changes += 1
+
+
+@jit
+def perceive_delayed(sd, pd, delay, y, ydot):
+    """Push (y, ydot) into the driver's delay line; return them as perceived ``pd.delay_s`` ago."""
+    n = delay.shape[0]
+    delay[sd.delay_pos, 0] = y
+    delay[sd.delay_pos, 1] = ydot
+    old = (sd.delay_pos + 1) % n if sd.tick >= n - 1 else 0
+    sd.delay_pos = (sd.delay_pos + 1) % n
+    return delay[old, 0], delay[old, 1]
+
+
+@jit
+def choose_lane(sd, pd, pr, st, t, y_seen, ydot_seen):
+    """Tactical layer: overtake a slower vehicle ahead, return when clear, end a lane change."""
+    if sd.mode == Maneuver.KEEP:
+        if sd.lane + 1 < pr.n_lanes and wants_to_overtake(
+            st.lane_gap, st.lane_closing, pd.start_gap_m, pd.start_ttc_s
+        ):
+            start_lane_change(sd, pr, t, sd.lane + 1, y_seen, ydot_seen)
+        elif sd.lane > 0 and may_return(st.return_behind, st.return_ahead, pd.return_gap_m, pd.ahead_clear_m):
+            start_lane_change(sd, pr, t, sd.lane - 1, y_seen, ydot_seen)
+    elif t >= sd.lc_t0 + pd.lc_duration_s:
+        sd.mode = Maneuver.KEEP
 
 
 @jit
 def driver_decide(s, p, delay, noise):
     """Tactical and operational layers at the driver rate: perception, lane choice, commanded angle."""
-    # perception delay line of (y, ydot) at the driver rate
-    n = delay.shape[0]
-    delay[s.delay_pos, 0] = s.y
-    delay[s.delay_pos, 1] = s.ydot
-    old = (s.delay_pos + 1) % n if s.tick >= n - 1 else 0
-    s.delay_pos = (s.delay_pos + 1) % n
-    y_seen, ydot_seen = delay[old, 0], delay[old, 1]
-    # tactical layer
-    if s.mode == KEEP:
-        if s.drv_lane + 1 < p.n_lanes and wants_to_overtake(
-            s.drv_gap, s.drv_closing, p.d_start_gap_m, p.d_start_ttc_s
-        ):
-            start_lane_change(s, p, s.drv_lane + 1, y_seen, ydot_seen)
-        elif s.drv_lane > 0 and may_return(s.ret_behind, s.ret_ahead, p.d_return_gap_m, p.d_ahead_clear_m):
-            start_lane_change(s, p, s.drv_lane - 1, y_seen, ydot_seen)
-    elif s.t >= s.lc_t0 + p.d_lc_duration_s:
-        s.mode = KEEP
+    sd, pd, pr, t = s.driver, p.driver, p.road, s.run.t
+    y_seen, ydot_seen = perceive_delayed(sd, pd, delay, s.vehicle.y, s.vehicle.ydot)
+    choose_lane(sd, pd, pr, s.traffic, t, y_seen, ydot_seen)
     # operational layer: the plan where the perceived (delayed) vehicle should be, and ahead
     accel_ahead = 0.0
-    if s.mode == CHANGE:
-        s.y_ref, _, _ = reference_at(s.t, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to, p.d_lc_duration_s)
+    if sd.mode == Maneuver.CHANGE:
+        sd.y_ref, _, _ = reference_at(t, sd.lc_t0, sd.lc_from, sd.lc_v0, sd.lc_to, pd.lc_duration_s)
         _, _, accel_ahead = reference_at(
-            s.t + p.d_lead_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to, p.d_lc_duration_s
+            t + pd.lead_s, sd.lc_t0, sd.lc_from, sd.lc_v0, sd.lc_to, pd.lc_duration_s
         )
         y_then, v_then, _ = reference_at(
-            s.t - p.d_delay_s, s.lc_t0, s.lc_from, s.lc_v0, s.lc_to, p.d_lc_duration_s
+            t - pd.delay_s, sd.lc_t0, sd.lc_from, sd.lc_v0, sd.lc_to, pd.lc_duration_s
         )
-        wander_share = blend(s.t - p.d_delay_s, s.lc_t0, p.d_lc_duration_s)
+        wander_share = blend(t - pd.delay_s, sd.lc_t0, pd.lc_duration_s)
     else:
-        s.y_ref = lane_center(s.drv_lane, p.lane_width, p.side)
-        y_then, v_then, wander_share = s.y_ref, 0.0, 1.0
-    j = min(s.tick, noise.shape[0] - 1)
-    s.wander_raw, s.wander = smooth_wander(s.wander_raw, s.wander, p.d_wander_a, p.d_wander_b, noise[j, 0])
-    s.noise_held = ou_step(s.noise_held, p.d_noise_a, p.d_noise_b, noise[j, 1])
-    tolerance = p.d_tolerance_m * (1.0 - s.cocontraction)
-    y_aim = y_then + wander_share * s.wander
-    e_prev = satisficed(y_aim + v_then * p.d_preview_s - (y_seen + ydot_seen * p.d_preview_s), tolerance)
-    s.fb_int = integrate_error(
-        s.fb_int, satisficed(y_aim - y_seen, tolerance), p.d_integral_s, p.driver_dt, p.lane_width
+        sd.y_ref = lane_center(sd.lane, pr.lane_width_m, pr.side)
+        y_then, v_then, wander_share = sd.y_ref, 0.0, 1.0
+    j = min(sd.tick, noise.shape[0] - 1)
+    sd.wander_raw, sd.wander = smooth_wander(sd.wander_raw, sd.wander, pd.wander_a, pd.wander_b, noise[j, 0])
+    sd.noise_held = ou_step(sd.noise_held, pd.noise_a, pd.noise_b, noise[j, 1])
+    tolerance = pd.tolerance_m * (1.0 - sd.cocontraction)
+    y_aim = y_then + wander_share * sd.wander
+    e_prev = satisficed(y_aim + v_then * pd.preview_s - (y_seen + ydot_seen * pd.preview_s), tolerance)
+    sd.fb_int = integrate_error(
+        sd.fb_int, satisficed(y_aim - y_seen, tolerance), pd.integral_s, pd.dt_s, pd.integral_bound_m
     )
-    s.theta_cmd = p.d_ff_gain * feedforward_angle(accel_ahead, p) + compensatory_angle(
-        e_prev, s.fb_int, p.d_gain, p.d_preview_s, p
-    )
-    s.tick += 1
+    sd.theta_cmd = pd.ff_gain * feedforward_angle(accel_ahead, pd) + compensatory_angle(e_prev, sd.fb_int, pd)
+    sd.tick += 1
 
 
 @jit
 def hand_torque(s, p):
-    """Driver muscle torque [N*m] this step (neuromuscular layer, or the commanded hand torque)."""
-    if p.hand_source == HAND_TORQUE:
-        return s.hand_tau
-    if p.hand_source == MEASURED_WHEEL:
+    """Driver muscle torque [N*m] for the next step (neuromuscular layer, or the commanded hand torque)."""
+    if p.run.hand_source == HandSource.HAND_TORQUE:
+        return s.hand.tau
+    if p.run.hand_source == HandSource.MEASURED_WHEEL:
         return math.nan
-    s.theta_act = activation(s.theta_act, s.theta_cmd, p.d_act_a)
-    s.noise_act = activation(s.noise_act, s.noise_held, p.d_act_a)
-    s.cocontraction = activation(s.cocontraction, 1.0 if s.mode == CHANGE else 0.0, p.d_act_a)
-    k_arm = arm_stiffness(p.d_k_arm, p.d_lc_stiffening, s.cocontraction)
-    return muscle_torque(s.theta_act, s.theta, p.sat_gradient, p.d_sat_comp, k_arm, s.noise_act)
+    sd, pd = s.driver, p.driver
+    sd.theta_act = activation(sd.theta_act, sd.theta_cmd, pd.act_factor)
+    sd.noise_act = activation(sd.noise_act, sd.noise_held, pd.act_factor)
+    sd.cocontraction = activation(sd.cocontraction, 1.0 if sd.mode == Maneuver.CHANGE else 0.0, pd.act_factor)
+    k_arm = arm_stiffness(pd.k_arm_nm_per_rad, pd.lc_stiffening, sd.cocontraction)
+    return muscle_torque(sd.theta_act, s.wheel.theta, pd.aligning_model_nm_per_rad, k_arm, sd.noise_act)
 
 
 @jit
 def update_status(s, p, rings, sensor):
-    """Pseudo-work (Eqs. 6-8) of the measured torques and Table 1, once per step."""
-    tau_c, ydot = s.tau_c, s.ydot
+    """Pseudo-work (Eqs. 6-8) and Table 1 of the torques measured at this instant."""
+    w, pe = s.wheel, p.estimator
+    tau_c, ydot = w.tau_c, s.vehicle.ydot
     if sensor.shape[0] > 0:
-        k = min(s.k, sensor.shape[0] - 1)
-        tau_c += p.tau_c_noise * sensor[k, 0]
-        ydot += p.ydot_noise * sensor[k, 1]
-    msl_known = s.tau_msl == s.tau_msl
-    p_msl = pseudo_power(s.tau_msl, ydot) if msl_known else 0.0
-    s.w_pos, s.w_count = window_push(
-        rings, s.w_pos, s.w_count, (pseudo_power(tau_c, ydot), pseudo_power(s.tau_das, ydot), p_msl)
-    )
-    n = rings.shape[1] - 1
-    inv = 1.0 / s.w_count
-    s.w_c = rings[0, n] * inv
-    s.w_das = rings[1, n] * inv
-    s.w_msl = rings[2, n] * inv if msl_known else math.nan
-    s.status = classify(s.w_c, s.w_das, p.gamma1_sq, p.gamma2_sq)
-    return ydot
+        k = min(s.run.k, sensor.shape[0] - 1)
+        tau_c += pe.tau_c_noise_nm * sensor[k, 0]
+        ydot += pe.ydot_noise_mps * sensor[k, 1]
+    update_estimate(s.estimator, pe, rings, tau_c, w.tau_das, w.tau_msl, ydot)
 
 
 @jit
-def assist_update(s, p, ydot_measured):
-    """Gain (Eq. 12), target lane (Eqs. 13-15) and assist torque (Eq. 11) for this step."""
-    if p.condition == NONE:
-        s.target_lane = lane_of(s.y, p.lane_width, p.side, p.n_lanes)
-        s.K = 0.0
-        s.tau_das = 0.0
-    elif p.condition == GAIN_TUNED:
-        s.K = gain_value(s.w_das, s.status, p.k0, p.a, p.b, p.literal)
-        s.target_lane, s.latched = intent_switch(
-            s.target_lane, s.latched, s.status, s.K, p.k0, p.delta_sq, ydot_measured, p.side, p.n_lanes
+def assist_update(s, p):
+    """Gain (Eq. 12), target lane (Eqs. 13-15) and the assist torque to hold (Eq. 11)."""
+    sa, pa, pr, se, sv = s.assist, p.assist, p.road, s.estimator, s.vehicle
+    if pa.condition == Condition.NONE:
+        sa.target_lane = lane_of(sv.y, pr.lane_width_m, pr.side, pr.n_lanes)
+        sa.K = 0.0
+        sa.tau_das = 0.0
+    elif pa.condition == Condition.GAIN_TUNED:
+        sa.K = gain_value(se.w_das, se.status, pa.k0_nm_per_m, pa.a, pa.b, pa.literal)
+        sa.target_lane, sa.latched = intent_switch(
+            sa.target_lane,
+            sa.latched,
+            se.status,
+            sa.K,
+            pa.k0_nm_per_m,
+            pa.delta_sq,
+            se.ydot_measured,
+            pr.side,
+            pr.n_lanes,
         )
     else:
-        s.K = p.k0
-        tlc, beyond = approaching_marker(s.y, s.ydot, p.lane_width, p.side, p.n_lanes)
-        s.target_lane = tlc_switch(s.target_lane, tlc, beyond, p.tlc_threshold)
-    s.y_d = lane_center(s.target_lane, p.lane_width, p.side)
-    s.e = s.y_d - s.y
-    if p.condition != NONE:
-        e_p = preview_error(s.e, s.psi, p.preview_distance)
-        s.tau_das = limit(lkas_torque(s.tau_das, s.K, e_p, p.lag_a), p.max_torque)
+        sa.K = pa.k0_nm_per_m
+        tlc, beyond = approaching_marker(sv.y, sv.ydot, pr.lane_width_m, pr.side, pr.n_lanes)
+        sa.target_lane = tlc_switch(sa.target_lane, tlc, beyond, pa.tlc_threshold_s)
+    sa.y_d = lane_center(sa.target_lane, pr.lane_width_m, pr.side)
+    sa.e = sa.y_d - sv.y
+    if pa.condition != Condition.NONE:
+        e_p = preview_error(sa.e, sv.psi, pa.preview_m)
+        sa.tau_das = limit(lkas_torque(sa.tau_das, sa.K, e_p, pa.lag_factor), pa.max_torque_nm)
 
 
 @jit
-def integrate_wheel_arm(s, p):
-    """Eqs. 1-2: wheel and arm accelerate under all torques; the sensor sees tau_c."""
-    s.tau_v = aligning_torque(s.f_yf, s.theta_dot, p)
-    if p.hand_source == MEASURED_WHEEL:
-        s.theta_ddot = (s.meas_theta_dot - s.theta_dot) / p.dt
-        s.theta, s.theta_dot, s.tau_c = s.meas_theta, s.meas_theta_dot, s.meas_tau_c
+def decide(s, p, traffic, rings, delay, noise, sensor):
+    """Everyone perceives and decides at the instant ``s.run.t`` (Fig. 1, up to the torques)."""
+    if s.run.k == s.run.next_traffic:  # traffic perception at its own (lower) rate
+        s.run.next_traffic += p.run.traffic_every
+        perceive_traffic(s, p, traffic)
+    if s.run.k == s.run.next_driver:  # the driver's decisions and steering command
+        s.run.next_driver += p.run.driver_every
+        if p.run.hand_source == HandSource.VIRTUAL:
+            driver_decide(s, p, delay, noise)
+    update_status(s, p, rings, sensor)
+    assist_update(s, p)
+    s.driver.tau_msl = hand_torque(s, p)
+
+
+@jit
+def move_wheel_arm(s, p):
+    """Eqs. 1-2 over one step under the torques decided at t; the sensor sees tau_c."""
+    w, pv = s.wheel, p.vehicle
+    tau_v = aligning_torque(s.vehicle.f_yf, w.theta_dot, pv)
+    if p.run.hand_source == HandSource.MEASURED_WHEEL:
+        h = s.hand
+        w.tau_msl, w.tau_das, w.tau_v = math.nan, s.assist.tau_das, tau_v
+        w.theta_ddot = (h.theta_dot - w.theta_dot) / p.run.dt_s
+        w.theta, w.theta_dot, w.tau_c = h.theta, h.theta_dot, h.tau_c
         return
-    i_dr = p.d_i_arm if p.hand_source == VIRTUAL else 0.0
-    b_dr = p.d_b_arm if p.hand_source == VIRTUAL else 0.0
-    s.theta_ddot = wheel_acceleration(
-        s.theta_dot, s.tau_msl, s.tau_das, s.tau_v, p.i_str, i_dr, p.b_str, b_dr
-    )
-    s.tau_c = contact_torque(s.tau_msl, s.theta_ddot, s.theta_dot, i_dr, b_dr)
-    s.theta, s.theta_dot = integrate_wheel(s.theta, s.theta_dot, s.theta_ddot, p.dt)
-
-
-@jit
-def integrate_vehicle_state(s, p):
-    """Single-track vehicle over one step from the road-wheel angle theta / G_s."""
-    f_yf, f_yr = tyre_forces(s.vy, s.r, s.theta / p.steering_ratio, p)
-    s.f_yf = f_yf
-    s.x, s.y, s.psi, s.vy, s.r, s.ydot = integrate_vehicle(s.x, s.y, s.psi, s.vy, s.r, f_yf, f_yr, p, p.dt)
+    virtual = p.run.hand_source == HandSource.VIRTUAL
+    i_dr = p.driver.i_arm_kgm2 if virtual else 0.0
+    b_dr = p.driver.b_arm_nms_per_rad if virtual else 0.0
+    advance_wheel(w, p.wheel, s.driver.tau_msl, s.assist.tau_das, tau_v, i_dr, b_dr, p.run.dt_s)
 
 
 @jit_inline
 def step(s, p, traffic, rings, delay, noise, sensor):
-    """Advance the closed loop by one step ``p.dt`` (Fig. 1 of the paper)."""
-    # counters instead of an integer division per step
-    if s.k == s.next_traffic:  # traffic perception at its own (lower) rate
-        s.next_traffic += p.traffic_every
-        perceive_traffic(s, p, traffic)
-    if s.k == s.next_tick:  # the driver's decisions and steering command
-        s.next_tick += p.driver_every
-        if p.hand_source == VIRTUAL:
-            driver_decide(s, p, delay, noise)
-    s.tau_msl = hand_torque(s, p)
-    ydot_measured = update_status(s, p, rings, sensor)
-    assist_update(s, p, ydot_measured)
-    integrate_wheel_arm(s, p)
-    integrate_vehicle_state(s, p)
-    s.k += 1
-    s.t = s.k * p.dt
+    """Advance the closed loop from t to t + ``p.run.dt_s`` (Fig. 1 of the paper)."""
+    move_wheel_arm(s, p)
+    advance_vehicle(s.vehicle, p.vehicle, s.wheel.theta, p.run.dt_s)
+    s.run.k += 1
+    s.run.t = s.run.k * p.run.dt_s
+    decide(s, p, traffic, rings, delay, noise, sensor)

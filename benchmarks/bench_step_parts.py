@@ -25,21 +25,19 @@ from coopsteer.sim.run import Trial, borrow
 
 REMOVED = {
     "full": None,
-    "status (Eqs. 3-10)": (
-        "    ydot_measured = update_status(s, p, rings, sensor)\n",
-        "    ydot_measured = s.ydot\n",
-    ),
-    "traffic perception (20 Hz)": ("    if s.k == s.next_traffic:", "    if False:"),
-    "driver decisions (100 Hz)": ("    if s.k == s.next_tick:", "    if False:"),
-    "assist (Eqs. 11-15)": ("    assist_update(s, p, ydot_measured)\n", ""),
-    "wheel and arm": ("    integrate_wheel_arm(s, p)\n", ""),
-    "vehicle": ("    integrate_vehicle_state(s, p)\n", ""),
-    "neuromuscular": ("    s.tau_msl = hand_torque(s, p)\n", ""),
+    "status (Eqs. 3-10)": ("    update_status(s, p, rings, sensor)\n", ""),
+    "traffic perception (20 Hz)": ("    if s.run.k == s.run.next_traffic:", "    if False:"),
+    "driver decisions (100 Hz)": ("    if s.run.k == s.run.next_driver:", "    if False:"),
+    "assist (Eqs. 11-15)": ("    assist_update(s, p)\n", ""),
+    "wheel and arm": ("    move_wheel_arm(s, p)\n", ""),
+    "vehicle": ("    advance_vehicle(s.vehicle, p.vehicle, s.wheel.theta, p.run.dt_s)\n", ""),
+    "neuromuscular": ("    s.driver.tau_msl = hand_torque(s, p)\n", ""),
 }
 
 
 def variant(source: str, folder: Path, name: str, edit):
     code = source if edit is None else source.replace(*edit)
+    code = code.replace("@jit_inline\n", "@numba.njit(error_model='numpy', inline='always')\n")
     code = code.replace("@jit\n", "@numba.njit(error_model='numpy')\n").replace(
         "import math\n", "import math\nimport numba\n"
     )
@@ -57,7 +55,7 @@ def time_step(step, n: int = 100_000) -> float:
             step(s, p, traffic, rings, delay, noise, sensor)
 
     trial = Trial(Settings(), sample(1, 2015)[0], load_scenario("B"), 1, duration_s=400)
-    args = (trial.state, trial.params, trial.traffic, trial.rings, trial.delay, trial.noise, trial.sensor)
+    args = trial.context().begin().arrays
     advance(*args, 20_000)
     best = float("inf")
     for _ in range(3):

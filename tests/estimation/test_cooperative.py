@@ -8,12 +8,9 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from coopsteer.codes import Status
 from coopsteer.estimation import StatusEstimate, estimate_status
 from coopsteer.estimation.cooperative import (
-    STATE_I,
-    STATE_II,
-    STATE_III,
-    STATE_IV,
     classify,
     classify_arrays,
     pseudo_power,
@@ -160,17 +157,17 @@ below = np.nextafter
 @pytest.mark.parametrize(
     ("w_c", "w_das", "state"),
     [
-        (0.0, 0.0, STATE_I),
-        (-G1, -G2, STATE_I),  # both exactly on the boundary: driver-led and consistent (>= is inclusive)
-        (-G1, below(-G2, -1.0), STATE_II),
-        (-G1, -1.0, STATE_II),
-        (below(-G1, -1.0), -G2, STATE_III),
-        (-1.0, 5.0, STATE_III),
-        (below(-G1, -1.0), below(-G2, -1.0), STATE_IV),
-        (-5.0, -5.0, STATE_IV),
-        (below(-G1, 0.0), below(-G2, 0.0), STATE_I),
-        (10.0, below(-G2, 0.0), STATE_I),
-        (below(-G1, 0.0), -1.0, STATE_II),
+        (0.0, 0.0, Status.I),
+        (-G1, -G2, Status.I),  # both exactly on the boundary: driver-led and consistent (>= is inclusive)
+        (-G1, below(-G2, -1.0), Status.II),
+        (-G1, -1.0, Status.II),
+        (below(-G1, -1.0), -G2, Status.III),
+        (-1.0, 5.0, Status.III),
+        (below(-G1, -1.0), below(-G2, -1.0), Status.IV),
+        (-5.0, -5.0, Status.IV),
+        (below(-G1, 0.0), below(-G2, 0.0), Status.I),
+        (10.0, below(-G2, 0.0), Status.I),
+        (below(-G1, 0.0), -1.0, Status.II),
     ],
 )
 def test_table_1_boundaries(w_c, w_das, state):
@@ -181,12 +178,12 @@ def test_table_1_boundaries(w_c, w_das, state):
 
 
 def test_table_1_uses_the_given_thresholds():
-    assert classify(-0.3, 0.0, 0.5, 0.1) == STATE_I
-    assert classify(-0.3, 0.0, 0.2, 0.1) == STATE_III
-    assert classify(0.0, -0.3, 0.2, 0.5) == STATE_I
+    assert classify(-0.3, 0.0, 0.5, 0.1) == Status.I
+    assert classify(-0.3, 0.0, 0.2, 0.1) == Status.III
+    assert classify(0.0, -0.3, 0.2, 0.5) == Status.I
     # zero thresholds: any opposing pseudo-work counts
-    assert classify(-1e-12, 0.0, 0.0, 0.0) == STATE_III
-    assert classify(0.0, 0.0, 0.0, 0.0) == STATE_I
+    assert classify(-1e-12, 0.0, 0.0, 0.0) == Status.III
+    assert classify(0.0, 0.0, 0.0, 0.0) == Status.I
 
 
 @settings(max_examples=50, deadline=None)
@@ -301,7 +298,7 @@ def test_tau_msl_gives_w_msl_and_the_iii_split():
     tau_das = np.full(n, 1.0)  # ... and the assist agrees with the motion: state III
     tau_msl = np.where(t < 2.0, 1.0, -1.0)  # muscle first helps (III-a), then resists (III-b)
     est = estimate_status(t, tau_c, tau_das, ydot, window_s=0.5, tau_msl=tau_msl)
-    assert np.all(est.state == STATE_III)
+    assert np.all(est.state == Status.III)
     np.testing.assert_allclose(est.w_msl, sliding_mean(tau_msl * ydot, 50), rtol=0, atol=1e-12)
     assert est.iii_cooperative.dtype == bool
     np.testing.assert_array_equal(est.iii_cooperative, est.w_msl >= 0)
@@ -316,7 +313,7 @@ def test_iii_cooperative_only_in_state_iii():
     n, dt = 100, 0.01
     t = np.arange(n) * dt
     est = estimate_status(t, np.ones(n), np.ones(n), np.ones(n), tau_msl=np.ones(n))
-    assert np.all(est.state == STATE_I)
+    assert np.all(est.state == Status.I)
     assert not est.iii_cooperative.any()
 
 
@@ -331,14 +328,14 @@ def test_estimate_status_default_window_and_thresholds():
     # the 500-sample mean reaches -0.2 = -gamma1^2 exactly at sample 699 (still driver-led, inclusive),
     # and falls below it at sample 700
     assert est.w_c[699] == -0.2
-    assert est.state[699] == STATE_I
-    assert est.state[700] == STATE_III
-    assert int(np.argmax(est.state != STATE_I)) == 700
+    assert est.state[699] == Status.I
+    assert est.state[700] == Status.III
+    assert int(np.argmax(est.state != Status.I)) == 700
     # gamma2^2 = 0.1 for the assist
     tau_das = np.zeros(n)
     tau_das[500:] = -0.5
     est = estimate_status(t, np.zeros(n), tau_das, ydot)
     assert est.w_das[599] == -0.1
-    assert est.state[599] == STATE_I
-    assert int(np.argmax(est.state != STATE_I)) == 600
-    assert est.state[600] == STATE_II
+    assert est.state[599] == Status.I
+    assert int(np.argmax(est.state != Status.I)) == 600
+    assert est.state[600] == Status.II

@@ -1,16 +1,18 @@
-"""Shared fixtures of the plant tests: a params record as the compiled step sees it."""
+"""Shared fixtures of the plant tests: the vehicle's own parameter record, as the compiled code sees it."""
 
+import numpy as np
 import pytest
 
 from coopsteer.config import Settings, VehicleConfig
-from coopsteer.driver.population import sample
-from coopsteer.scenario import load_scenario
-from coopsteer.sim.params import pack_params
+from coopsteer.model.vehicle import PARAMS_DTYPE, vehicle_params
+from coopsteer.records import fill
 
 
 def make_params(settings: Settings | None = None):
-    """One params record (``numpy.void``) for ``settings``, the default participant and Scenario A."""
-    return pack_params(settings or Settings(), sample(1, 0)[0], load_scenario("A"))[0]
+    """The vehicle record ``p.vehicle`` (``numpy.void``) for ``settings``: no participant, no scenario."""
+    rec = np.zeros(1, dtype=PARAMS_DTYPE)
+    fill(rec[0], vehicle_params((settings or Settings()).vehicle))
+    return rec[0]
 
 
 @pytest.fixture(scope="session")

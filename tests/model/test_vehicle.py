@@ -21,6 +21,8 @@ from coopsteer.model.vehicle import (
 
 from .conftest import make_params
 
+CAR = VehicleConfig()  # mass, inertia and trail of every record below
+
 DT = 1e-3
 
 
@@ -39,12 +41,21 @@ def simulate(p, delta, t_end, dt=DT):
 
 
 def gain_of(p):
-    return steady_yaw_rate_gain(p["speed_mps"], p["mass_kg"], p["lf_m"], p["lr_m"], p["cf"], p["cr"])
+    return steady_yaw_rate_gain(
+        p["speed_mps"], CAR.mass_kg, p["lf_m"], p["lr_m"], p["cf_n_per_rad"], p["cr_n_per_rad"]
+    )
 
 
 def linear_steady_state(p, delta):
     """(vy, r) solving the two steady-state equations of the linear model directly (independent check)."""
-    v, m, lf, lr, cf, cr = p["speed_mps"], p["mass_kg"], p["lf_m"], p["lr_m"], p["cf"], p["cr"]
+    v, m, lf, lr, cf, cr = (
+        p["speed_mps"],
+        CAR.mass_kg,
+        p["lf_m"],
+        p["lr_m"],
+        p["cf_n_per_rad"],
+        p["cr_n_per_rad"],
+    )
     # F_yf = cf (delta - (vy + lf r)/v), F_yr = -cr (vy - lr r)/v
     # 0 = F_yf + F_yr - m v r ;  0 = lf F_yf - lr F_yr
     a = np.array(
@@ -110,8 +121,8 @@ def test_integrate_vehicle_is_semi_implicit_euler(params):
     x, y, psi, vy, r, f_yf, f_yr = 5.0, -0.2, 0.03, 0.1, -0.02, 800.0, -300.0
     out = integrate_vehicle(x, y, psi, vy, r, f_yf, f_yr, p, dt)
     v = p["speed_mps"]
-    vy_new = vy + dt * ((f_yf + f_yr) / p["mass_kg"] - v * r)
-    r_new = r + dt * (p["lf_m"] * f_yf - p["lr_m"] * f_yr) / p["yaw_inertia"]
+    vy_new = vy + dt * ((f_yf + f_yr) / CAR.mass_kg - v * r)
+    r_new = r + dt * (p["lf_m"] * f_yf - p["lr_m"] * f_yr) / CAR.yaw_inertia_kgm2
     psi_new = psi + dt * r_new
     ydot = lateral_velocity(psi_new, vy_new, v)
     assert out[3] == pytest.approx(vy_new, rel=1e-12)
@@ -127,17 +138,17 @@ def test_linear_tyre_forces(params):
     vy, r, delta = 0.1, 0.02, 0.01
     v = params["speed_mps"]
     f_yf, f_yr = tyre_forces(vy, r, delta, params)
-    assert f_yf == pytest.approx(params["cf"] * (delta - (vy + params["lf_m"] * r) / v), rel=1e-12)
-    assert f_yr == pytest.approx(-params["cr"] * (vy - params["lr_m"] * r) / v, rel=1e-12)
+    assert f_yf == pytest.approx(params["cf_n_per_rad"] * (delta - (vy + params["lf_m"] * r) / v), rel=1e-12)
+    assert f_yr == pytest.approx(-params["cr_n_per_rad"] * (vy - params["lr_m"] * r) / v, rel=1e-12)
 
 
 def test_saturating_limits_are_the_static_axle_loads(saturating_params):
     p = saturating_params
     assert p["saturating"] == 1
-    load_f = p["mass_kg"] * GRAVITY_MPS2 * p["lr_m"] / (p["lf_m"] + p["lr_m"])
-    load_r = p["mass_kg"] * GRAVITY_MPS2 * p["lf_m"] / (p["lf_m"] + p["lr_m"])
-    assert p["fyf_max"] == pytest.approx(0.9 * load_f, rel=1e-12)
-    assert p["fyr_max"] == pytest.approx(0.9 * load_r, rel=1e-12)
+    load_f = CAR.mass_kg * GRAVITY_MPS2 * p["lr_m"] / (p["lf_m"] + p["lr_m"])
+    load_r = CAR.mass_kg * GRAVITY_MPS2 * p["lf_m"] / (p["lf_m"] + p["lr_m"])
+    assert p["fyf_max_n"] == pytest.approx(0.9 * load_f, rel=1e-12)
+    assert p["fyr_max_n"] == pytest.approx(0.9 * load_r, rel=1e-12)
 
 
 def test_saturating_tyre_is_linear_at_small_slip(params, saturating_params):
@@ -151,10 +162,10 @@ def test_saturating_tyre_is_linear_at_small_slip(params, saturating_params):
 def test_saturating_tyre_saturates_at_f_max(saturating_params):
     p = saturating_params
     f_yf, f_yr = tyre_forces(0.0, 0.0, 1.5, p)
-    assert f_yf == pytest.approx(p["fyf_max"], rel=1e-9)
+    assert f_yf == pytest.approx(p["fyf_max_n"], rel=1e-9)
     f_yf, f_yr = tyre_forces(-p["speed_mps"], 0.0, 0.0, p)
-    assert f_yr == pytest.approx(p["fyr_max"], rel=1e-9)
-    assert f_yf == pytest.approx(p["fyf_max"], rel=1e-9)
+    assert f_yr == pytest.approx(p["fyr_max_n"], rel=1e-9)
+    assert f_yf == pytest.approx(p["fyf_max_n"], rel=1e-9)
 
 
 @settings(max_examples=200, deadline=None)
@@ -179,5 +190,5 @@ def test_aligning_torque_restores(params):
 def test_aligning_torque_formula(params):
     f, w = 2500.0, -0.4
     p = params
-    expected = -p["trail_m"] * f / p["steering_ratio"] * p["feel_factor"] - p["viscosity"] * w
+    expected = -CAR.trail_m * f / p["steering_ratio"] * CAR.feel_factor - p["viscosity_nms_per_rad"] * w
     assert aligning_torque(f, w, params) == pytest.approx(expected, rel=1e-12)

@@ -19,6 +19,7 @@ from types import SimpleNamespace  # noqa: E402
 
 import pytest  # noqa: E402
 
+from coopsteer.codes import HandSource  # noqa: E402
 from coopsteer.config import Settings  # noqa: E402
 from coopsteer.driver.population import sample  # noqa: E402
 from coopsteer.realtime.config import rig_from_dict  # noqa: E402
@@ -26,7 +27,6 @@ from coopsteer.realtime.devices.base import DeviceLost  # noqa: E402
 from coopsteer.realtime.devices.virtual import VirtualDevice  # noqa: E402
 from coopsteer.realtime.sdl import sdl  # noqa: E402
 from coopsteer.scenario.traffic import load_scenario  # noqa: E402
-from coopsteer.sim.params import VIRTUAL  # noqa: E402
 from coopsteer.sim.run import Trial  # noqa: E402
 
 
@@ -41,15 +41,21 @@ def make_trial():
     """A short trial of Scenario A for a given hand source and duration."""
 
     def make(
-        hand_source: int = VIRTUAL, duration_s: float = 1.0, condition: str = "gain_tuned", seed: int = 7
+        hand_source: int = HandSource.VIRTUAL,
+        duration_s: float = 1.0,
+        condition: str = "gain_tuned",
+        seed: int = 7,
+        scenario=None,
+        start=(),
     ):
         return Trial(
             Settings().with_condition(condition),
             sample(1, seed)[0],
-            load_scenario("A"),
+            scenario or load_scenario("A"),
             seed,
             hand_source=hand_source,
             duration_s=duration_s,
+            start=start,
         )
 
     return make
@@ -80,8 +86,8 @@ class FaultyDevice(VirtualDevice):
         if self.action == "stall":
             time.sleep(self.stall_s)
         if self.action == "nan":
-            s["tau_das"] = float("nan")
-            s["K"] = float("nan")
+            s["assist"]["tau_das"] = float("nan")
+            s["assist"]["K"] = float("nan")
 
 
 def push_key(sym: int, down: bool = True) -> None:

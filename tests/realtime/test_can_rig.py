@@ -5,6 +5,7 @@ import uuid
 import numpy as np
 import pytest
 
+from coopsteer.codes import HandSource
 from coopsteer.realtime.config import CanRigConfig
 from coopsteer.realtime.devices.base import DeviceError
 from coopsteer.realtime.devices.can_rig import (
@@ -21,7 +22,6 @@ from coopsteer.realtime.devices.simulated import SimulatedWheel
 from coopsteer.realtime.loop import run_drive
 from coopsteer.realtime.safety import DEVICE_LOST
 from coopsteer.sim.log import read_parquet
-from coopsteer.sim.params import MEASURED_WHEEL
 
 
 def test_the_angle_frame_layout():
@@ -60,7 +60,7 @@ def test_a_drive_with_the_torque_sensor(tmp_path, rig, make_trial, can_cfg):
     try:
         dev.open()
         result = run_drive(
-            make_trial(MEASURED_WHEEL, duration_s=1.0),
+            make_trial(HandSource.MEASURED_WHEEL, duration_s=1.0),
             dev,
             rig,
             tmp_path / "s.arrows",
@@ -91,7 +91,7 @@ def test_a_lost_rig_or_its_emergency_stop(tmp_path, rig, make_trial, can_cfg, ho
         dev.open()
         trigger = sim.go_silent if how == "silent" else sim.press_estop
         result = run_drive(
-            make_trial(MEASURED_WHEEL, duration_s=1.5),
+            make_trial(HandSource.MEASURED_WHEEL, duration_s=1.5),
             dev,
             rig,
             tmp_path / "s.arrows",

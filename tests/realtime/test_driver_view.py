@@ -13,10 +13,9 @@ from coopsteer.sim.run import Trial
 
 @pytest.fixture
 def scene():
-    trial = Trial(Settings(), sample(1, 1)[0], load_scenario("A"), 1)
-    s, p = trial.state[0], trial.params[0]
-    s["x"] = 60.0  # t = 0: OV1 is 50 m ahead (in sight), OV2 180 m (out of sight: 80 m)
-    return trial, s, p
+    # t = 0 at x = 60 m: OV1 is 50 m ahead (in sight), OV2 180 m (out of sight: 80 m)
+    ctx = Trial(Settings(), sample(1, 1)[0], load_scenario("A"), 1, start=(("vehicle.x", 60.0),)).context()
+    return ctx, ctx.state[0], ctx.params[0]
 
 
 @pytest.fixture
@@ -27,7 +26,8 @@ def view():
 
 
 def pixel(img, view, s, x, y, z=0.0):
-    cam = view.camera(float(s["x"]), float(s["y"]), float(s["psi"]))
+    v = s["vehicle"]
+    cam = view.camera(float(v["x"]), float(v["y"]), float(v["psi"]))
     u, v, _ = cam.project(np.array([x]), np.array([y]), np.array([z]))
     return img[int(v[0]), int(u[0])].astype(int)
 
@@ -62,7 +62,7 @@ def test_a_frame_shows_the_road_markers_and_the_vehicle_ahead(tmp_path, scene, v
 
 def test_a_vehicle_appears_when_it_comes_within_sight(scene, view):
     trial, s, p = scene
-    s["x"] = 240.0 - 75.0  # at t = 0 OV2 is now 75 m ahead (OV1 behind the host)
+    s["vehicle"]["x"] = 240.0 - 75.0  # at t = 0 OV2 is now 75 m ahead (OV1 behind the host)
     view.overlay_visible = False
     view.draw_scene(s, p, trial.traffic)
     img = view.to_array()
@@ -71,7 +71,7 @@ def test_a_vehicle_appears_when_it_comes_within_sight(scene, view):
 
 def test_the_overlay_can_be_hidden(scene, view):
     trial, s, p = scene
-    s["status"] = 2
+    s["estimator"]["status"] = 2
     view.draw_scene(s, p, trial.traffic)
     hidden = view.to_array()
     view.overlay_visible = True
@@ -89,7 +89,7 @@ def test_the_overlay_can_be_hidden(scene, view):
 
 def test_the_view_follows_the_heading(scene, view):
     trial, s, p = scene
-    s["psi"] = 0.05  # turned left: the road's vanishing point moves right
+    s["vehicle"]["psi"] = 0.05  # turned left: the road's vanishing point moves right
     cam = view.camera(60.0, 0.0, 0.05)
     u, _, _ = cam.project(np.array([1000.0]), np.array([0.0]))
     assert u[0] > view.cx + 0.04 * view.focal

@@ -4,11 +4,18 @@ import threading
 
 import pytest
 
+from coopsteer.codes import HandSource
+from coopsteer.config import Settings
+from coopsteer.driver.population import sample
 from coopsteer.realtime.config import KeyboardConfig, ViewConfig
 from coopsteer.realtime.devices.keyboard import KeyboardDevice
 from coopsteer.realtime.loop import run_drive
+from coopsteer.scenario import load_scenario
 from coopsteer.sim.log import read_parquet
-from coopsteer.sim.params import HAND_TORQUE, initial_state
+from coopsteer.sim.params import initial_state
+from coopsteer.sim.run import Trial
+
+PARAMS = Trial(Settings(), sample(1, 0)[0], load_scenario("A"), 0).params
 
 
 def key_event(sdl, sym, down=True):
@@ -21,22 +28,22 @@ def key_event(sdl, sym, down=True):
 def test_arrow_keys_ramp_the_hand_torque(events):
     sdl = events.sdl
     dev = KeyboardDevice(KeyboardConfig(key_torque_nm=1.0, rise_s=0.1), 1e-3)
-    s = initial_state()[0]
+    s = initial_state(PARAMS)[0]
     dev.handle_event(key_event(sdl, sdl.SDLK_LEFT))
     for _ in range(100):
         dev.sense(s)
-    assert s["hand_tau"] == pytest.approx(1.0 - 1 / 2.718281828, abs=0.01)  # one time constant
+    assert s["hand"]["tau"] == pytest.approx(1.0 - 1 / 2.718281828, abs=0.01)  # one time constant
     for _ in range(900):
         dev.sense(s)
-    assert s["hand_tau"] == pytest.approx(1.0, abs=1e-3)
+    assert s["hand"]["tau"] == pytest.approx(1.0, abs=1e-3)
     dev.handle_event(key_event(sdl, sdl.SDLK_RIGHT))  # both held: nothing
     for _ in range(1000):
         dev.sense(s)
-    assert abs(s["hand_tau"]) < 1e-3
+    assert abs(s["hand"]["tau"]) < 1e-3
     dev.handle_event(key_event(sdl, sdl.SDLK_LEFT, down=False))
     for _ in range(1000):
         dev.sense(s)
-    assert s["hand_tau"] == pytest.approx(-1.0, abs=1e-3)  # right steers right: negative
+    assert s["hand"]["tau"] == pytest.approx(-1.0, abs=1e-3)  # right steers right: negative
 
 
 def test_the_mouse_position_is_the_hand_torque(events):
@@ -47,9 +54,9 @@ def test_the_mouse_position_is_the_hand_torque(events):
     e.type = sdl.SDL_MOUSEMOTION
     e.motion.x = 200  # halfway to the left edge
     dev.handle_event(e)
-    s = initial_state()[0]
+    s = initial_state(PARAMS)[0]
     dev.sense(s)
-    assert s["hand_tau"] == pytest.approx(1.0)
+    assert s["hand"]["tau"] == pytest.approx(1.0)
 
 
 def test_holding_left_in_the_window_steers_the_simulated_wheel_left(tmp_path, rig, make_trial, events):
@@ -59,7 +66,7 @@ def test_holding_left_in_the_window_steers_the_simulated_wheel_left(tmp_path, ri
     dev = KeyboardDevice(rig.keyboard, 1e-3)
     try:
         result = run_drive(
-            make_trial(HAND_TORQUE, duration_s=1.0, condition="none"),
+            make_trial(HandSource.HAND_TORQUE, duration_s=1.0, condition="none"),
             dev,
             rig,
             tmp_path / "s.arrows",

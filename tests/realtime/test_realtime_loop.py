@@ -5,8 +5,11 @@ import pytest
 
 from coopsteer.realtime.devices.virtual import VirtualDevice
 from coopsteer.realtime.loop import DURATION, run_drive
+from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import COLUMNS, read_parquet
 from coopsteer.sim.run import run_trial
+
+EMPTY_ROAD = Scenario(name="empty", settle_s=0.3)
 
 
 def test_virtual_drive_equals_the_offline_simulation(tmp_path, rig, make_trial):
@@ -35,11 +38,8 @@ def test_virtual_drive_equals_the_offline_simulation(tmp_path, rig, make_trial):
 
 
 def test_a_drive_ends_when_the_scenario_is_done(tmp_path, rig, make_trial):
-    trial = make_trial(duration_s=5.0)
-    trial.state[0]["done"] = 0
     # an empty road with a short settle time: the step marks the trial done after 0.3 s
-    trial.traffic = trial.traffic[:0]
-    trial.params[0]["settle_s"] = 0.3
+    trial = make_trial(duration_s=5.0, scenario=EMPTY_ROAD)
     result = run_drive(trial, VirtualDevice(), rig, tmp_path / "s.arrows", tmp_path / "x.parquet")
     assert result.end_reason == "done" and result.completed
     assert result.meta["duration_s"] == pytest.approx(0.3, abs=0.02)
@@ -52,8 +52,7 @@ def test_the_loop_computes_and_limits_the_motor_command(tmp_path, make_trial):
         {"loop": {"stall_limit_ms": 250.0}, "safety": {"max_torque_nm": 0.05, "max_rate_nm_per_s": 5.0}}
     )
     dev = VirtualDevice(keep_commands=True)
-    trial = make_trial(duration_s=0.6)
-    trial.state[0]["y"] = 1.0  # off the lane centre: the assist pushes
+    trial = make_trial(duration_s=0.6, start=(("vehicle.y", 1.0),))  # off the lane centre: the assist pushes
     result = run_drive(trial, dev, rig, tmp_path / "s.arrows", tmp_path / "x.parquet")
     cmd = np.array(dev.commands[: dev.sent])  # the commands of the ticks; then zero at once at the end
     assert np.abs(cmd).max() == pytest.approx(0.05)
@@ -63,15 +62,18 @@ def test_the_loop_computes_and_limits_the_motor_command(tmp_path, make_trial):
 
 
 def test_a_person_is_done_only_back_in_the_travel_lane(tmp_path, rig, make_trial):
+    from coopsteer.codes import HandSource
     from coopsteer.realtime.config import KeyboardConfig
     from coopsteer.realtime.devices.keyboard import KeyboardDevice
-    from coopsteer.sim.params import HAND_TORQUE
 
     def empty_road_drive(y, name):
-        trial = make_trial(HAND_TORQUE, duration_s=0.8, condition="none")
-        trial.traffic = trial.traffic[:0]
-        trial.params[0]["settle_s"] = 0.3
-        trial.state[0]["y"] = y
+        trial = make_trial(
+            HandSource.HAND_TORQUE,
+            duration_s=0.8,
+            condition="none",
+            scenario=EMPTY_ROAD,
+            start=(("vehicle.y", y),),
+        )
         return run_drive(
             trial,
             KeyboardDevice(KeyboardConfig(), 1e-3),

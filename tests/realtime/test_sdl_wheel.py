@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from coopsteer.codes import HandSource
 from coopsteer.realtime.devices.base import DeviceError
 from coopsteer.realtime.devices.sdl_wheel import SdlWheel, constant_effect, list_joysticks, torque_to_level
 from coopsteer.realtime.devices.simulated import (
@@ -18,7 +19,6 @@ from coopsteer.realtime.devices.simulated import (
 from coopsteer.realtime.loop import run_drive
 from coopsteer.realtime.safety import DEVICE_LOST
 from coopsteer.sim.log import read_parquet
-from coopsteer.sim.params import MEASURED_WHEEL
 
 DT = 1e-3
 
@@ -102,7 +102,7 @@ def test_the_wheel_angle_is_read_with_its_sign_and_scale(wheel_rig):
 def test_a_drive_estimates_the_hand_torque_and_ends_at_zero_force(tmp_path, rig, make_trial, wheel_rig):
     wheel, holder, physics = wheel_rig()
     wheel.open()
-    trial = make_trial(MEASURED_WHEEL, duration_s=1.5)
+    trial = make_trial(HandSource.MEASURED_WHEEL, duration_s=1.5)
     result = run_drive(trial, wheel, rig, tmp_path / "s.arrows", tmp_path / "w.parquet")
     assert result.fault is None
     log, meta = read_parquet(result.path)
@@ -121,7 +121,7 @@ def test_a_drive_estimates_the_hand_torque_and_ends_at_zero_force(tmp_path, rig,
 def test_an_unplugged_wheel_stops_the_drive_with_zero_force(tmp_path, rig, make_trial, wheel_rig):
     wheel, holder, _ = wheel_rig(unplug_at=400)
     wheel.open()
-    trial = make_trial(MEASURED_WHEEL, duration_s=1.5)
+    trial = make_trial(HandSource.MEASURED_WHEEL, duration_s=1.5)
     result = run_drive(
         trial, wheel, rig, tmp_path / "s.arrows", tmp_path / "w.parquet", tmp_path / "f.parquet"
     )

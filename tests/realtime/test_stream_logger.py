@@ -12,15 +12,15 @@ from coopsteer.scenario import load_scenario
 from coopsteer.sim.log import LOG_DTYPE, NAMES, read_parquet
 from coopsteer.sim.params import initial_state, pack_params
 
-PARAMS = pack_params(Settings(), sample(1, 0)[0], load_scenario("A"))[0]
+PARAMS = pack_params(Settings(), sample(1, 0)[0], load_scenario("A"))
 
 
 def fill(logger, n, t0=0.0):
-    s = initial_state()[0]
+    s = initial_state(PARAMS)[0]
     for i in range(n):
-        s["t"] = t0 + 0.01 * i
-        s["status"] = 1 + i % 4
-        logger.row(s, PARAMS)
+        s["run"]["t"] = t0 + 0.01 * i
+        s["estimator"]["status"] = 1 + i % 4
+        logger.row(s, PARAMS[0])
 
 
 def wait_for(logger, batches):

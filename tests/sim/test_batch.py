@@ -24,9 +24,15 @@ def test_a_threaded_batch_gives_each_trial_its_own_log():
     assert len(set(alone)) == len(alone)  # the trials differ, so a mix-up would show
 
 
-def test_a_batch_refuses_a_trial_twice_and_no_threads():
+def test_a_trial_runs_again_with_identical_results_even_twice_in_one_batch():
     trials = batch()
-    with pytest.raises(ValueError, match="more than once"):
-        run_batch([trials[0], trials[0]])
+    first = run_trial(trials[4]).log.tobytes()
+    assert run_trial(trials[4]).log.tobytes() == first
+    twice = run_batch([trials[4], trials[4]], threads=2)
+    assert [r.log.tobytes() for r in twice] == [first, first]
+
+
+def test_a_batch_refuses_no_threads():
+    trials = batch()
     with pytest.raises(ValueError, match="threads = 0"):
         run_batch(trials, threads=0)

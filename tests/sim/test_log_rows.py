@@ -13,9 +13,7 @@ def test_write_row_fills_every_field_of_the_log():
     trial = Trial(Settings(), sample(1, 4)[0], load_scenario("A"), 4, duration_s=3.0)
     log = np.empty(400, dtype=LOG_DTYPE)
     log.view(np.uint8)[:] = 0xAB  # what an uninitialised buffer could hold
-    n = simulate(
-        trial.state, trial.params, trial.traffic, trial.rings, trial.delay, trial.noise, trial.sensor, log
-    )
+    n = simulate(*trial.context().begin().arrays, log)
     assert n == 301
     for name in LOG_DTYPE.names:
         column = np.ascontiguousarray(log[name][:n])

@@ -12,6 +12,8 @@ import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field
 
+from coopsteer.codes import Status
+
 from ._validate import LaneGeometry, MetricsError, lane_geometry, read_log
 from .segment import Segmentation, SegmentParams, segment_arrays
 from .signal import derivative, gap_reversals, lowpass, sign_changes, stationary_points
@@ -47,8 +49,6 @@ OPTIONAL_COLUMNS: tuple[str, ...] = ("tau_das", "ydot", "state", "y_d", "tlc")
 
 #: Per-trial descriptors copied to the output when constant within a trial.
 CARRIED_COLUMNS: tuple[str, ...] = ("scenario", "condition", "participant")
-
-_STATE_II = 2
 
 
 class MetricParams(BaseModel):
@@ -235,7 +235,7 @@ def _extras(cols: dict[str, np.ndarray], seg: Segmentation, geom: LaneGeometry, 
         opposing = _per_lane_change(float(np.sum(np.maximum(0.0, -tau_das[lc] * ydot[lc])) * dt), n_lc)
     in_ii = float("nan")
     if state is not None:
-        in_ii = _per_lane_change(float(np.sum(state[lc] == _STATE_II)) * dt, n_lc)
+        in_ii = _per_lane_change(float(np.sum(state[lc] == Status.II)) * dt, n_lc)
     straight_tlc = tlc[seg.straight] if tlc is not None else np.empty(0)
     durations = [s.duration_s for s in seg.lane_changes]
     return {

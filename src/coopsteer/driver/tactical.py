@@ -15,8 +15,6 @@ acceptance after Gipps 1986 / Toledo 2007), with the participant's own threshold
 
 from coopsteer._jit import jit
 
-KEEP, CHANGE = 0, 1
-
 
 @jit
 def blend(t, t0, duration_s):

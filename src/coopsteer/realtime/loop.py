@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coopsteer.codes import HandSource
 from coopsteer.model.road import lane_of
 from coopsteer.realtime.clock import PeriodicClock, PeriodStats, tune_thread, untune_thread
 from coopsteer.realtime.config import RigConfig
@@ -48,12 +49,10 @@ from coopsteer.realtime.safety import (
     TorqueLimiter,
 )
 from coopsteer.sim.log import LOG_DTYPE
-from coopsteer.sim.params import HAND_TORQUE, MEASURED_WHEEL, VIRTUAL
-from coopsteer.sim.run import Trial, advance, write_row
+from coopsteer.sim.run import Context, Trial, advance, write_row
 
 #: Why a drive ended without a fault.
 DONE, DURATION, NEXT = "done", "duration", "next"
-HAND_SOURCES = {0: "virtual", 1: "hand_torque", 2: "measured_wheel"}
 
 
 class Stalled(RuntimeError):
@@ -69,24 +68,25 @@ class HapticLoop:
 
     def __init__(
         self,
-        trial: Trial,
+        ctx: Context,
         device: Device,
         limiter: TorqueLimiter,
         logger: StreamLogger,
         rig: RigConfig,
         stop_on_done: bool = True,
     ):
-        p = trial.params[0]
-        self.trial = trial
+        run, road = ctx.params[0]["run"], ctx.params[0]["road"]
+        self.ctx = ctx
         self.device = device
         self.limiter = limiter
         self.logger = logger
         self.cfg = rig.loop
         self.stop_on_done = stop_on_done
-        self.dt = float(p["dt"])
-        self.log_every = int(p["log_every"])
-        self.max_steps = int(p["max_steps"])
-        self.lane_width, self.side, self.n_lanes = float(p["lane_width"]), float(p["side"]), int(p["n_lanes"])
+        self.dt = float(run["dt_s"])
+        self.log_every = int(run["log_every"])
+        self.max_steps = int(run["max_steps"])
+        self.lane_width, self.side = float(road["lane_width_m"]), float(road["side"])
+        self.n_lanes = int(road["n_lanes"])
         self.stats = PeriodStats(self.max_steps + 16, self.dt, self.cfg.overrun_ms * 1e-3)
         self.stall_s = self.cfg.stall_limit_ms * 1e-3
         self.stop_event = threading.Event()
@@ -122,20 +122,11 @@ class HapticLoop:
         self.stop_event.set()
 
     def sim_time(self) -> float:
-        return float(self.trial.state[0]["t"])
+        return float(self.ctx.state[0]["run"]["t"])
 
     # -- the haptic thread --------------------------------------------------------------
     def run(self) -> None:
-        t = self.trial
-        state, params, traffic, rings, delay, noise, sensor = (
-            t.state,
-            t.params,
-            t.traffic,
-            t.rings,
-            t.delay,
-            t.noise,
-            t.sensor,
-        )
+        state, params, traffic, rings, delay, noise, sensor = self.ctx.arrays
         s, p = state[0], params[0]
         device, limiter, logger, stats, stop = (
             self.device,
@@ -151,7 +142,7 @@ class HapticLoop:
             self.stop_on_done,
         )
         width, side, n_lanes = self.lane_width, self.side, self.n_lanes
-        lane = lane_of(float(s["y"]), width, side, n_lanes)
+        lane = lane_of(float(s["vehicle"]["y"]), width, side, n_lanes)
         allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
         self.granted = tune_thread(
             self.cfg.realtime_priority, self.cfg.priority, self.cfg.cpu if self.cfg.pin_cpu else None
@@ -174,11 +165,12 @@ class HapticLoop:
                 if stop.is_set():
                     break
                 advance(state, params, traffic, rings, delay, noise, sensor, 1)
-                want = s["tau_das"] + s["tau_v"]
+                want = s["assist"]["tau_das"] + s["wheel"]["tau_v"]
                 if not math.isfinite(want):
-                    raise FloatingPointError(f"the motor torque is not finite ({want}) at t = {s['t']:.3f} s")
+                    t_s = s["run"]["t"]
+                    raise FloatingPointError(f"the motor torque is not finite ({want}) at t = {t_s:.3f} s")
                 self.motor = limiter(want)
-                s["tau_motor"] = self.motor
+                s["hand"]["tau_motor"] = self.motor
                 device.actuate(self.motor)
                 self.heartbeat = time.perf_counter()
                 stats.worked(self.heartbeat - now)
@@ -186,11 +178,11 @@ class HapticLoop:
                 self.steps = k
                 if k % log_every == 0:
                     logger.row(s, p)
-                    now_lane = lane_of(s["y"], width, side, n_lanes)
+                    now_lane = lane_of(s["vehicle"]["y"], width, side, n_lanes)
                     if now_lane != lane:
                         self.lane_changes += 1
                         lane = now_lane
-                if stop_on_done and s["done"]:
+                if stop_on_done and s["traffic"]["done"]:
                     self.request_stop(DONE)
                 elif k >= max_steps:
                     self.request_stop(DURATION)
@@ -252,36 +244,29 @@ class DriveResult:
         return bool(self.meta.get("completed"))
 
 
-def warm_up(trial: Trial) -> None:
+def warm_up(ctx: Context) -> None:
     """Run the compiled functions once on copies, so no compilation happens on the haptic thread."""
-    state = trial.state.copy()
-    advance(
-        state,
-        trial.params,
-        trial.traffic.copy(),
-        trial.rings.copy(),
-        trial.delay.copy(),
-        trial.noise,
-        trial.sensor,
-        1,
-    )
-    write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0], trial.params[0])
+    state, params, traffic, rings, delay, noise, sensor = ctx.arrays
+    state = state.copy()
+    advance(state, params, traffic.copy(), rings.copy(), delay.copy(), noise, sensor, 1)
+    write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0], params[0])
     lane_of(0.0, 3.0, -1.0, 2)
 
 
 def overlay_info(loop: HapticLoop, kind: str, condition: str, recent: dict) -> dict:
     """The numbers the experimenter overlay shows, from the live state."""
-    s = loop.trial.state[0]
+    s = loop.ctx.state[0]
+    est, asst = s["estimator"], s["assist"]
     return {
-        "state": int(s["status"]),
-        "K": float(s["K"]),
-        "tau_c": float(s["tau_c"]),
-        "tau_das": float(s["tau_das"]),
-        "w_c": float(s["w_c"]),
-        "w_das": float(s["w_das"]),
-        "target_lane": int(s["target_lane"]),
-        "y": float(s["y"]),
-        "t": float(s["t"]),
+        "state": int(est["status"]),
+        "K": float(asst["K"]),
+        "tau_c": float(s["wheel"]["tau_c"]),
+        "tau_das": float(asst["tau_das"]),
+        "w_c": float(est["w_c"]),
+        "w_das": float(est["w_das"]),
+        "target_lane": int(asst["target_lane"]),
+        "y": float(s["vehicle"]["y"]),
+        "t": float(s["run"]["t"]),
         "kind": kind,
         "condition": condition,
         "motor": loop.motor,
@@ -300,6 +285,24 @@ def _recent_timing(loop: HapticLoop) -> dict:
         "max_ms": float(per.max() * 1e3),
         "overruns": loop.stats.overruns,
     }
+
+
+def start_context(trial: Trial, device: Device) -> Context:
+    """A fresh context for a drive with ``device``, complete at t = 0.
+
+    A person's own lateral reference is not known; a real wheel starts where it is, and its
+    muscle torque is not known.
+    """
+    ctx = trial.context()
+    s = ctx.state[0]
+    if device.hand_source != HandSource.VIRTUAL:
+        s["driver"]["y_ref"] = math.nan
+    if device.hand_source == HandSource.MEASURED_WHEEL:
+        theta0 = device.initial_angle()
+        s["wheel"]["theta"] = theta0
+        s["hand"]["theta"], s["hand"]["theta_dot"], s["hand"]["tau_c"] = theta0, 0.0, 0.0
+        s["wheel"]["tau_msl"] = s["estimator"]["w_msl"] = math.nan
+    return ctx.begin()
 
 
 def run_drive(
@@ -323,33 +326,27 @@ def run_drive(
     experimenter end the drive with N (practice drives). ``on_start(loop)`` is called once the
     haptic thread runs (tests use it to inject faults).
     """
-    p = trial.params[0]
-    dt = float(p["dt"])
+    ctx = start_context(trial, device)
+    p = ctx.params[0]
+    dt = float(p["run"]["dt_s"])
     torque, rate = rig.safety.resolved(device.name)
     limiter = TorqueLimiter(torque, rate, dt)
-    s = trial.state[0]
-    if device.hand_source != VIRTUAL:
-        s["y_ref"] = math.nan  # a person's own reference is not known
-    if device.hand_source == MEASURED_WHEEL:  # a real wheel: start where it is; tau_msl is not known
-        theta0 = device.initial_angle()
-        s["theta"] = theta0
-        s["meas_theta"], s["meas_theta_dot"], s["meas_tau_c"] = theta0, 0.0, 0.0
-        s["tau_msl"] = s["w_msl"] = math.nan
-    warm_up(trial)
-    chunk_rows = max(1, int(0.5 / (dt * int(p["log_every"]))))
+    s = ctx.state[0]
+    warm_up(ctx)
+    chunk_rows = max(1, int(0.5 / (dt * int(p["run"]["log_every"]))))
     base = dict(meta if meta is not None else trial.metadata())
     base.update(
         kind=kind,
         realtime=True,
         device=device.describe(),
-        hand_source=HAND_SOURCES[device.hand_source],
+        hand_source=HandSource(device.hand_source).key,
         safety={"max_torque_nm": torque, "max_rate_nm_per_s": rate},
         started_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     )
     helper_priority = max(1, rig.loop.priority - 2) if rig.loop.realtime_priority else None
     logger = StreamLogger(stream, base, chunk_rows, priority=helper_priority).start()
     logger.row(s, p)  # row 0 is t = 0, as offline
-    loop = HapticLoop(trial, device, limiter, logger, rig, stop_on_done)
+    loop = HapticLoop(ctx, device, limiter, logger, rig, stop_on_done)
     old_switch = sys.getswitchinterval()
     gc.collect()
     gc.disable()
@@ -394,18 +391,18 @@ def run_drive(
     fault = loop.fault
     end_reason = fault.kind if fault is not None else (loop.end_reason or DURATION)
     update = {
-        "completed": bool(s["done"]),
-        "duration_s": float(s["t"]),
-        "steps": int(s["k"]),
-        "collisions": int(s["n_collisions"]),
+        "completed": bool(s["traffic"]["done"]),
+        "duration_s": float(s["run"]["t"]),
+        "steps": int(s["run"]["k"]),
+        "collisions": int(s["traffic"]["n_collisions"]),
         "lane_changes": loop.lane_changes,
         "end_reason": end_reason,
         "fault": fault.as_dict() if fault else None,
         "timing": timing,
         "safety": limiter.as_dict(),
     }
-    if device.hand_source == VIRTUAL:
-        update["driver_lane_changes"] = int(s["lane_changes"])
+    if device.hand_source == HandSource.VIRTUAL:
+        update["driver_lane_changes"] = int(s["driver"]["lane_changes"])
     target = out if fault is None or fault_out is None else fault_out
     path = finalize(stream, target, update)
     meta_out = {**base, **update}
@@ -417,14 +414,14 @@ def _frames(loop: HapticLoop, view, rig: RigConfig, kind: str, condition: str, a
     period = 1.0 / rig.loop.frame_rate_hz
     device = loop.device
     device.set_window_size(view.width, view.height)
-    trial = loop.trial
-    p = trial.params[0]
-    speed_kph = float(p["speed_mps"]) * 3.6
-    simulated_wheel = device.hand_source != MEASURED_WHEEL
+    ctx = loop.ctx
+    p = ctx.params[0]
+    speed_kph = float(p["vehicle"]["speed_mps"]) * 3.6
+    simulated_wheel = device.hand_source != HandSource.MEASURED_WHEEL
     next_frame = time.perf_counter()
     recent = _recent_timing(loop)
     last_timing = next_frame
-    snap = trial.state.copy()
+    snap = ctx.state.copy()
     while loop.thread.is_alive():
         for action in view.poll(device.handle_event):
             if action == "quit":
@@ -433,18 +430,20 @@ def _frames(loop: HapticLoop, view, rig: RigConfig, kind: str, condition: str, a
                 loop.set_fault(Fault(STOP_KEY, "the stop key (Esc) was pressed", loop.sim_time()))
             elif action == "next" and allow_next:
                 loop.request_stop(NEXT)
-        snap[:] = trial.state
+        snap[:] = ctx.state
         s = snap[0]
-        view.draw_scene(s, p, trial.traffic)
+        view.draw_scene(s, p, ctx.traffic)
         view.draw_hud(
             speed_kph,
-            float(s["theta"]) if simulated_wheel else None,
-            float(s["hand_tau"]) if device.hand_source == HAND_TORQUE else None,
+            float(s["wheel"]["theta"]) if simulated_wheel else None,
+            float(s["hand"]["tau"]) if device.hand_source == HandSource.HAND_TORQUE else None,
         )
         now = time.perf_counter()
         if now - last_timing > 0.5:
             recent, last_timing = _recent_timing(loop), now
-        view.draw_overlay(overlay_info(loop, kind, condition, recent) | {"state": int(s["status"])})
+        view.draw_overlay(
+            overlay_info(loop, kind, condition, recent) | {"state": int(s["estimator"]["status"])}
+        )
         view.present()
         next_frame += period
         delay = next_frame - time.perf_counter()

@@ -14,17 +14,16 @@ import math
 import traceback
 from dataclasses import asdict, dataclass, field
 
-#: Fault kinds, each a reason to stop with zero torque.
-EXCEPTION, STALL, DEVICE_LOST, WINDOW_CLOSED, STOP_KEY, INTERRUPTED, WRITER = (
-    "exception",
-    "stall",
-    "device_lost",
-    "window_closed",
-    "stop_key",
-    "interrupted",
-    "writer",
+from coopsteer.codes import FaultKind
+
+#: Fault kinds, each a reason to stop with zero torque (:class:`coopsteer.codes.FaultKind`).
+EXCEPTION, STALL, DEVICE_LOST, WINDOW_CLOSED = (
+    FaultKind.EXCEPTION,
+    FaultKind.STALL,
+    FaultKind.DEVICE_LOST,
+    FaultKind.WINDOW_CLOSED,
 )
-FAULT_KINDS = (EXCEPTION, STALL, DEVICE_LOST, WINDOW_CLOSED, STOP_KEY, INTERRUPTED, WRITER)
+STOP_KEY, INTERRUPTED, WRITER = FaultKind.STOP_KEY, FaultKind.INTERRUPTED, FaultKind.WRITER
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from coopsteer import __version__
+from coopsteer.codes import HandSource
 from coopsteer.config import ConfigError, Settings
 from coopsteer.driver.population import Participant, sample
 from coopsteer.realtime.clock import summarise
@@ -42,7 +43,6 @@ from coopsteer.realtime.loop import NEXT, DriveResult, run_drive
 from coopsteer.realtime.safety import INTERRUPTED, STOP_KEY, WINDOW_CLOSED, Fault
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import read_parquet
-from coopsteer.sim.params import VIRTUAL
 from coopsteer.sim.run import Trial
 from coopsteer.study.conduct import MANIFEST, read_manifest
 from coopsteer.study.design import condition_order, log_name
@@ -275,7 +275,7 @@ class Session:
     ) -> DriveResult:
         """Pause screen, then one drive; its log at ``out`` (or ``fault_out`` after a fault)."""
         self.n_drives += 1
-        person = self.device.hand_source != VIRTUAL
+        person = self.device.hand_source != HandSource.VIRTUAL
         lines = {
             "familiarisation": ["Drive on the empty road to get used to the wheel."],
             "practice": ["Practice: drive and overtake as you like."],

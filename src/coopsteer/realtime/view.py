@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from coopsteer.codes import Status
 from coopsteer.realtime import sdl as _sdl
 from coopsteer.realtime.config import ViewConfig
-from coopsteer.scenario.traffic import VEHICLE_WIDTH_M, vehicle_x
+from coopsteer.scenario.traffic import vehicle_x
 
 VERTEX = np.dtype(
     [
@@ -53,7 +54,6 @@ ASPHALT = (88, 88, 92)
 MARKER = (240, 240, 240)
 SHADOW = (30, 30, 32)
 VEHICLE_COLOURS = ((178, 34, 34), (32, 84, 160), (220, 220, 220), (40, 40, 40), (196, 160, 40), (60, 130, 90))
-STATE_NAMES = {1: "I", 2: "II", 3: "III", 4: "IV"}
 STATE_MEANING = {1: "driver-led, cooperative", 2: "driver-led, uncooperative", 3: "system-led", 4: "passive"}
 STATE_COLOURS = {1: (60, 170, 80), 2: (220, 70, 50), 3: (60, 120, 220), 4: (150, 150, 150)}
 FONT_FILE = "DejaVuSansMono.ttf"
@@ -310,13 +310,13 @@ class View:
         s.SDL_SetTextureBlendMode(tex, s.SDL_BLENDMODE_BLEND)
         return tex
 
-    def _draw_vehicle(self, cam: Camera, xc: float, yc: float, length: float, rgb) -> None:
-        """A box-shaped vehicle with CG (xc, yc): shadow, visible sides, rear with window and lights."""
+    def _draw_vehicle(self, cam: Camera, xc: float, yc: float, length: float, width: float, rgb) -> None:
+        """A box-shaped vehicle with CG (xc, yc) [m]: shadow, visible sides, rear with window and lights."""
         x0 = max(xc - 0.5 * length, cam.x + NEAR_M)
         x1 = xc + 0.5 * length
         if x1 <= x0:
             return
-        yl, yr = yc + 0.5 * VEHICLE_WIDTH_M, yc - 0.5 * VEHICLE_WIDTH_M
+        yl, yr = yc + 0.5 * width, yc - 0.5 * width
         hgt = VEHICLE_HEIGHT_M
         parts = [
             self._ground_quads(
@@ -351,10 +351,11 @@ class View:
         """(index, CG x, CG y, length) of the other vehicles ahead and within sight, farthest first."""
         out = []
         for i in range(traffic.shape[0]):
-            xv = float(vehicle_x(traffic, i, float(s["t"]), float(s["x"])))
-            dx = xv - float(s["x"])
-            if abs(dx) < float(p["visibility"]) and dx + 0.5 * traffic[i]["length"] > NEAR_M:
-                yv = float(p["side"]) * float(p["lane_width"]) * int(traffic[i]["lane"])
+            x_host = float(s["vehicle"]["x"])
+            xv = float(vehicle_x(traffic, i, float(s["run"]["t"]), x_host))
+            dx = xv - x_host
+            if abs(dx) < float(p["scenario"]["visibility_m"]) and dx + 0.5 * traffic[i]["length"] > NEAR_M:
+                yv = float(p["road"]["side"]) * float(p["road"]["lane_width_m"]) * int(traffic[i]["lane"])
                 out.append((i, xv, yv, float(traffic[i]["length"])))
         return sorted(out, key=lambda v: -v[1])
 
@@ -387,11 +388,13 @@ class View:
         """The driver's view for state record ``s`` with params ``p`` and the traffic array."""
         self.clear(GRASS)
         self._sky()
-        cam = self.camera(float(s["x"]), float(s["y"]), float(s["psi"]))
-        self._draw_road(cam, float(p["lane_width"]), float(p["side"]), int(p["n_lanes"]))
+        v, r = s["vehicle"], p["road"]
+        cam = self.camera(float(v["x"]), float(v["y"]), float(v["psi"]))
+        self._draw_road(cam, float(r["lane_width_m"]), float(r["side"]), int(r["n_lanes"]))
         self._horizon_haze()
         for i, xv, yv, length in self.visible_vehicles(s, p, traffic):
-            self._draw_vehicle(cam, xv, yv, length, VEHICLE_COLOURS[i % len(VEHICLE_COLOURS)])
+            width = float(p["scenario"]["vehicle_width_m"])
+            self._draw_vehicle(cam, xv, yv, length, width, VEHICLE_COLOURS[i % len(VEHICLE_COLOURS)])
 
     def draw_hud(self, speed_kph: float, theta: float | None = None, hand_tau: float | None = None) -> None:
         """The participant's own display: speed, and for a simulated wheel its angle."""
@@ -422,7 +425,9 @@ class View:
         lines = info.get("lines") or overlay_lines(info)
         self.rect(x, y, w, 66 + 22 * len(lines), (0, 0, 0, 170))
         self.rect(x + 10, y + 10, 54, 40, STATE_COLOURS.get(state, (128, 128, 128)) + (255,))
-        self.text.draw(STATE_NAMES.get(state, "?"), x + 37, y + 30, 24, (255, 255, 255), "c")
+        self.text.draw(
+            Status(state).roman if state in set(Status) else "?", x + 37, y + 30, 24, (255, 255, 255), "c"
+        )
         self.text.draw(STATE_MEANING.get(state, ""), x + 76, y + 18, 17, (255, 255, 255))
         for i, line in enumerate(lines):
             self.text.draw(line, x + 12, y + 58 + 22 * i, 16, (235, 235, 235))

@@ -152,7 +152,8 @@ class Context:
 class Trial:
     """An immutable description of one trial: settings, participant, scenario, one seed.
 
-    :meth:`context` builds what a run mutates, afresh each time.
+    ``start`` overrides fields of the state at t = 0 (``(("vehicle.y", 1.0),)``: start a metre
+    left of the lane centre). :meth:`context` builds what a run mutates, afresh each time.
     """
 
     settings: Settings
@@ -161,10 +162,16 @@ class Trial:
     seed: int
     hand_source: int = HandSource.VIRTUAL
     duration_s: float | None = None
+    start: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         check_seed(self.seed)
         self.scenario.check_against(self.settings.road.n_lanes)
+        state = initial_state(self.params)[0]
+        for path, _ in self.start:
+            part, _, name = path.partition(".")
+            if part not in state.dtype.names or name not in (state[part].dtype.names or ()):
+                raise ValueError(f"start: {path!r} is no state field; use e.g. 'vehicle.y'")
 
     @cached_property
     def params(self) -> np.ndarray:
@@ -190,8 +197,12 @@ class Trial:
         est = self.settings.estimator
         noisy = est.tau_c_noise_nm > 0 or est.ydot_noise_mps > 0
         sensor = rng.standard_normal((int(run["max_steps"]) + 1, 2)) if noisy else np.zeros((0, 2))
+        state = initial_state(p)
+        for path, value in self.start:
+            part, _, name = path.partition(".")
+            state[0][part][name] = value
         return Context(
-            state=initial_state(p),
+            state=state,
             params=p,
             traffic=self.scenario.traffic_array(self.settings.road.n_lanes),
             rings=window_rings(3, int(p[0]["estimator"]["n_window"])),

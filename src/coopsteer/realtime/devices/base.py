@@ -3,8 +3,8 @@
 A device reads what the person does and, where it has a motor, commands motor torque:
 
 - :meth:`Device.sense` writes this tick's measurements into the state record ``s`` before the
-  closed-loop step: ``s['hand_tau']`` for a commanded hand torque (``HAND_TORQUE``), or
-  ``s['meas_theta']``, ``s['meas_theta_dot']``, ``s['meas_tau_c']`` for a real wheel
+  closed-loop step: ``s['hand']['tau']`` for a commanded hand torque (``HAND_TORQUE``), or
+  ``s['hand']['theta']``, ``['theta_dot']``, ``['tau_c']`` for a real wheel
   (``MEASURED_WHEEL``); nothing for the virtual driver (``VIRTUAL``).
 - :meth:`Device.actuate` commands a motor torque [N*m] (already limited by
   :class:`coopsteer.realtime.safety.TorqueLimiter`).

@@ -27,10 +27,10 @@ import struct
 import threading
 import time
 
+from coopsteer.codes import HandSource
 from coopsteer.realtime.config import CanRigConfig
 from coopsteer.realtime.devices.base import Device, DeviceError, DeviceLost
 from coopsteer.realtime.devices.simulated import SimulatedWheel
-from coopsteer.sim.params import MEASURED_WHEEL
 
 ANGLE_LSB_RAD = 1e-6
 RATE_LSB_RAD_S = 1e-3
@@ -105,7 +105,7 @@ class CanRig(Device):
     """The rig on CAN: ``MEASURED_WHEEL`` with angle, rate and tau_c measured."""
 
     name = "can"
-    hand_source = MEASURED_WHEEL
+    hand_source = HandSource.MEASURED_WHEEL
     has_motor = True
 
     def __init__(self, cfg: CanRigConfig) -> None:
@@ -164,9 +164,9 @@ class CanRig(Device):
             raise DeviceLost("the rig reports its emergency stop")
         if self.status & STATUS_AMP_FAULT:
             raise DeviceLost("the rig reports an amplifier fault")
-        s["meas_theta"] = self.theta
-        s["meas_theta_dot"] = self.rate
-        s["meas_tau_c"] = self.tau_c
+        s["hand"]["theta"] = self.theta
+        s["hand"]["theta_dot"] = self.rate
+        s["hand"]["tau_c"] = self.tau_c
 
     def initial_angle(self) -> float:
         return self.theta

@@ -13,15 +13,15 @@ from __future__ import annotations
 
 import math
 
+from coopsteer.codes import HandSource
 from coopsteer.realtime.config import KeyboardConfig
 from coopsteer.realtime.devices.base import Device
-from coopsteer.sim.params import HAND_TORQUE
 
 
 class KeyboardDevice(Device):
     """Hand torque from the arrow keys (``mode="keyboard"``) or the pointer (``mode="mouse"``)."""
 
-    hand_source = HAND_TORQUE
+    hand_source = HandSource.HAND_TORQUE
     has_motor = False
     needs_window = True
 
@@ -71,7 +71,7 @@ class KeyboardDevice(Device):
             self.hand_tau = self.target()
         else:
             self.hand_tau += (self.target() - self.hand_tau) * self._blend
-        s["hand_tau"] = self.hand_tau
+        s["hand"]["tau"] = self.hand_tau
 
     def describe(self) -> dict:
         return super().describe() | {"keyboard": self.cfg.model_dump()}

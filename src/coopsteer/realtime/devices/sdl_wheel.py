@@ -20,11 +20,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from coopsteer.codes import HandSource
 from coopsteer.realtime import sdl as _sdl
 from coopsteer.realtime.config import SdlWheelConfig
 from coopsteer.realtime.devices.base import Device, DeviceError, DeviceLost
 from coopsteer.realtime.observer import WheelObserver
-from coopsteer.sim.params import MEASURED_WHEEL
 
 LEVEL_MAX = 32767
 
@@ -149,7 +149,7 @@ class SdlWheel(Device):
     """
 
     name = "sdl"
-    hand_source = MEASURED_WHEEL
+    hand_source = HandSource.MEASURED_WHEEL
     has_motor = True
 
     def __init__(self, cfg: SdlWheelConfig, dt: float, haptic_factory: Callable | None = None):
@@ -233,9 +233,9 @@ class SdlWheel(Device):
         theta = self.read_angle()
         ob = self.observer
         ob.update(self.last_command, theta)
-        s["meas_theta"] = theta
-        s["meas_theta_dot"] = ob.x[1]
-        s["meas_tau_c"] = ob.x[2]
+        s["hand"]["theta"] = theta
+        s["hand"]["theta_dot"] = ob.x[1]
+        s["hand"]["tau_c"] = ob.x[2]
 
     def _send(self, tau_nm: float) -> None:
         level = torque_to_level(tau_nm, self.cfg.full_scale_nm, self.cfg.ffb_sign)

@@ -7,15 +7,15 @@ loop computes is kept (``last_command``, ``commands``) but goes nowhere.
 
 from __future__ import annotations
 
+from coopsteer.codes import HandSource
 from coopsteer.realtime.devices.base import Device
-from coopsteer.sim.params import VIRTUAL
 
 
 class VirtualDevice(Device):
     """The virtual participant of :mod:`coopsteer.driver` at the simulated wheel."""
 
     name = "virtual"
-    hand_source = VIRTUAL
+    hand_source = HandSource.VIRTUAL
     has_motor = False
 
     def __init__(self, keep_commands: bool = False) -> None:

@@ -222,3 +222,21 @@ def test_check_seed_takes_whole_numbers_from_zero():
     for bad in (-1, 1.5, "3", True, None):
         with pytest.raises(ConfigError, match="0 or more"):
             check_seed(bad)
+
+
+def test_with_values_sets_dotted_keys_keeps_ints_and_refuses_unknown_keys():
+    s = Settings().with_values(
+        {"estimator.window_s": 0.25, "sim.log_every": 5.0, "driver.wander_m": 0.3, "driver.delay_s.sd": 0.03}
+    )
+    assert s.estimator.window_s == 0.25 and s.sim.log_every == 5 and isinstance(s.sim.log_every, int)
+    assert s.driver.wander_m.mean == 0.3 and s.driver.delay_s.sd == 0.03
+    assert Settings().estimator.window_s == 0.5  # the original is untouched
+    for key in ("estimator.nope", "nope.window_s", "sim.log_every.x", ""):
+        with pytest.raises(ConfigError, match="is not a setting"):
+            Settings().with_values({key: 1})
+    with pytest.raises(ConfigError, match="is a table"):
+        Settings().with_values({"sim": 1})
+    with pytest.raises(ConfigError, match="sim.log_every"):
+        Settings().with_values({"sim.log_every": 5.5})
+    with pytest.raises(ConfigError, match="estimator.window_s"):
+        Settings().with_values({"estimator.window_s": -1.0})

@@ -25,11 +25,36 @@ class ConfigError(UserError):
     """A settings file or value is wrong; the message says which field and what is allowed."""
 
 
-class _Frozen(BaseModel):
+class Frozen(BaseModel):
+    """Base of every settings table: frozen, unknown keys refused, values checked strictly.
+
+    Other packages derive their own settings tables from it (the real-time rig's, for one).
+    """
+
     model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, strict=True)
 
+    def with_values(self, values: dict[str, object]):
+        """A copy with some fields replaced by dotted key, validated like a file.
 
-class VehicleConfig(_Frozen):
+        Parameters
+        ----------
+        values : dict
+            ``{"estimator.window_s": 0.25, "sim.log_every": 5, ...}``. A key naming a driver
+            distribution (``"driver.wander_m"``) sets its mean; ``"driver.wander_m.sd"`` one
+            part. A whole float (``5.0``) given to an integer field is taken as the integer.
+
+        Returns
+        -------
+        Frozen
+            A new, validated tree of the same type; :class:`ConfigError` names a bad key or value.
+        """
+        data = self.model_dump()
+        for key, value in values.items():
+            _set_dotted(data, type(self), key, value)
+        return settings_from_dict(data, type(self))
+
+
+class VehicleConfig(Frozen):
     """Linear single-track vehicle (Section 5.1: E-Class sedan, 3.05 m wheelbase, 60 km/h)."""
 
     speed_kph: float = Field(60.0, gt=0, le=250, description="constant forward speed V [km/h]")
@@ -55,14 +80,14 @@ class VehicleConfig(_Frozen):
         return self.lf_m + self.lr_m
 
 
-class SteeringConfig(_Frozen):
+class SteeringConfig(Frozen):
     """Steering wheel and the driver's arm, Eqs. 1-2."""
 
     wheel_inertia_kgm2: float = Field(0.05, gt=0, description="I_str")
     wheel_damping_nms_per_rad: float = Field(0.3, ge=0, description="b_str")
 
 
-class RoadConfig(_Frozen):
+class RoadConfig(Frozen):
     """Straight road with parallel lanes; lane 0 is the travel lane (centre y = 0)."""
 
     lane_width_m: float = Field(3.0, gt=0, le=10)
@@ -70,7 +95,7 @@ class RoadConfig(_Frozen):
     traffic_side: Literal["left", "right"] = Field("left", description="the side traffic keeps to")
 
 
-class EstimatorConfig(_Frozen):
+class EstimatorConfig(Frozen):
     """Pseudo-power and pseudo-work (Eqs. 3-8), Table 1 thresholds (Eqs. 9-10), sensor noise."""
 
     window_s: float = Field(0.5, gt=0, le=30, description="Delta T of Eqs. 6-8")
@@ -80,7 +105,7 @@ class EstimatorConfig(_Frozen):
     ydot_noise_mps: float = Field(0.0, ge=0, description="std of white noise on measured ydot")
 
 
-class AssistConfig(_Frozen):
+class AssistConfig(Frozen):
     """The lane-keeping assist (Eqs. 11-15)."""
 
     condition: Condition = "gain_tuned"
@@ -95,7 +120,7 @@ class AssistConfig(_Frozen):
     max_torque_nm: float = Field(3.0, gt=0, description="saturation of tau_das")
 
 
-class SimConfig(_Frozen):
+class SimConfig(Frozen):
     """Fixed-step integration and logging."""
 
     dt_s: float = Field(0.001, gt=0, le=0.02, description="fixed step (1 ms = the haptic loop)")
@@ -106,7 +131,7 @@ class SimConfig(_Frozen):
     )
 
 
-class Distribution(_Frozen):
+class Distribution(Frozen):
     """A truncated normal distribution of one driver parameter: mean, sd, and its bounds."""
 
     mean: float
@@ -128,7 +153,7 @@ def _dist(mean: float, sd: float, low: float, high: float):
     return Field(default_factory=lambda: Distribution(mean=mean, sd=sd, low=low, high=high))
 
 
-class DriverPopulationConfig(_Frozen):
+class DriverPopulationConfig(Frozen):
     """Distributions of the virtual participants' parameters (``docs/driver-model.md``).
 
     The defaults are the Scenario A calibration of ``docs/calibration.md``. A table may give only
@@ -170,7 +195,7 @@ class DriverPopulationConfig(_Frozen):
     ahead_clear_m: Distribution = _dist(60.0, 5.0, 30.0, 80.0)
 
 
-class Settings(_Frozen):
+class Settings(Frozen):
     """The whole tree of settings of one trial or study."""
 
     vehicle: VehicleConfig = VehicleConfig()
@@ -191,13 +216,41 @@ class Settings(_Frozen):
         return self
 
     def with_condition(self, condition: str) -> Settings:
-        """These settings with the assist condition replaced (validated like any other value)."""
-        data = self.model_dump()
-        data["assist"]["condition"] = condition
-        return settings_from_dict(data)
+        """These settings with ``assist.condition`` replaced (see :meth:`Frozen.with_values`)."""
+        return self.with_values({"assist.condition": condition})
 
 
-def _describe(err: ValidationError) -> str:
+def _set_dotted(data: dict, model: type[BaseModel], key: str, value) -> None:
+    """Set ``key`` (``"table.field"``) in the dumped ``data`` of ``model``; ConfigError if no such key."""
+    *tables, last = key.split(".")
+    node = data
+    for part in tables:
+        node, model = node.get(part) if isinstance(node, dict) else None, _submodel(model, part)
+    if not isinstance(node, dict) or last not in node:
+        raise ConfigError(f"'{key}' is not a setting; run 'coopsteer settings' to see every key")
+    target = _submodel(model, last)
+    if target is Distribution:
+        node[last]["mean"] = value
+    elif target is not None:
+        raise ConfigError(f"'{key}' is a table; set one of its fields, e.g. '{key}.{next(iter(node[last]))}'")
+    elif _field_type(model, last) is int and isinstance(value, float) and value.is_integer():
+        node[last] = int(value)
+    else:
+        node[last] = value
+
+
+def _field_type(model, name: str):
+    info = model.model_fields.get(name) if isinstance(model, type) and issubclass(model, BaseModel) else None
+    return info.annotation if info is not None else None
+
+
+def _submodel(model, name: str):
+    """The settings table type of field ``name`` of ``model``, or None if it is a plain value."""
+    kind = _field_type(model, name)
+    return kind if isinstance(kind, type) and issubclass(kind, BaseModel) else None
+
+
+def describe_error(err: ValidationError) -> str:
     """One line naming the first failing field, its value and the constraint."""
     first = err.errors()[0]
     where = ".".join(str(p) for p in first["loc"]) or "settings"
@@ -226,7 +279,7 @@ def settings_from_dict(data: dict, model: type[BaseModel] = Settings):
     try:
         return model.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(_describe(err)) from None
+        raise ConfigError(describe_error(err)) from None
 
 
 def load_config(path: str | Path) -> Settings:

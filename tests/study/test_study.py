@@ -137,4 +137,4 @@ def test_a_folder_with_an_unreadable_manifest_is_refused_and_left_as_it_is(tmp_p
     with pytest.raises(ConfigError, match="manifest.json is not valid JSON"):
         run_study(tmp_path, StudyPlan(Settings(), ("A",), 1, 1), progress=False)
     assert (tmp_path / "manifest.json").read_text() == "{not json"
-    assert not any((tmp_path / "logs").iterdir())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["manifest.json"]  # nothing created

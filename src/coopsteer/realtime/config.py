@@ -13,7 +13,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from coopsteer.config import ConfigError, _Frozen, settings_from_dict
+from coopsteer.config import ConfigError, Frozen, settings_from_dict
 
 #: Safe defaults per device: (largest motor torque [N*m], largest torque rate [N*m/s]).
 #: A consumer wheel's motor gives 2-3 N*m; a rig's servo more, so its limit is a setting.
@@ -29,7 +29,7 @@ TORQUE_CEILING_NM = 20.0
 RATE_CEILING_NM_PER_S = 2000.0
 
 
-class LoopConfig(_Frozen):
+class LoopConfig(Frozen):
     """The haptic loop's clock and supervision (its period is ``sim.dt_s`` of the model settings)."""
 
     frame_rate_hz: float = Field(60.0, ge=10, le=240, description="picture rate")
@@ -47,7 +47,7 @@ class LoopConfig(_Frozen):
     )
 
 
-class SafetyConfig(_Frozen):
+class SafetyConfig(Frozen):
     """Limits on the commanded motor torque; unset fields take the device's safe default."""
 
     max_torque_nm: float | None = Field(None, gt=0, le=TORQUE_CEILING_NM, description="|tau_motor| limit")
@@ -64,7 +64,7 @@ class SafetyConfig(_Frozen):
         )
 
 
-class SdlWheelConfig(_Frozen):
+class SdlWheelConfig(Frozen):
     """A force-feedback wheel through SDL2: axis scaling, force scaling, and its identified dynamics."""
 
     index: int = Field(0, ge=0, description="SDL joystick index of the wheel")
@@ -85,7 +85,7 @@ class SdlWheelConfig(_Frozen):
     calibrated: bool = Field(False, description="set by `coopsteer wheel calibrate`")
 
 
-class CanRigConfig(_Frozen):
+class CanRigConfig(Frozen):
     """A rig with an angle encoder, a torque sensor and a servo on CAN (layout in docs/realtime.md)."""
 
     interface: str = Field(
@@ -103,7 +103,7 @@ class CanRigConfig(_Frozen):
     motor_sign: Literal[-1, 1] = 1
 
 
-class KeyboardConfig(_Frozen):
+class KeyboardConfig(Frozen):
     """Keyboard or mouse: the person commands a hand torque; the wheel is simulated."""
 
     key_torque_nm: float = Field(1.2, gt=0, le=10, description="hand torque while an arrow key is held")
@@ -111,7 +111,7 @@ class KeyboardConfig(_Frozen):
     mouse_torque_nm: float = Field(2.5, gt=0, le=10, description="hand torque at the window's edge")
 
 
-class ViewConfig(_Frozen):
+class ViewConfig(Frozen):
     """The driver's-eye view."""
 
     width: int = Field(1280, ge=160, le=7680)
@@ -131,7 +131,7 @@ class ViewConfig(_Frozen):
     overlay: bool = Field(True, description="experimenter overlay shown at start (H toggles it)")
 
 
-class ProtocolConfig(_Frozen):
+class ProtocolConfig(Frozen):
     """The session (Section 5.2, Experimental procedure)."""
 
     familiarisation_s: float = Field(
@@ -143,7 +143,7 @@ class ProtocolConfig(_Frozen):
     max_practice_drives: int = Field(3, ge=0, le=50, description="at most this many practice drives")
 
 
-class RigConfig(_Frozen):
+class RigConfig(Frozen):
     """The whole real-time settings tree."""
 
     loop: LoopConfig = LoopConfig()
@@ -180,8 +180,7 @@ def load_rig(path: str | Path | None) -> RigConfig:
 
 
 def with_updates(rig: RigConfig, **tables: dict) -> RigConfig:
-    """``rig`` with some fields of some tables replaced, validated again."""
-    data = rig.model_dump()
-    for table, values in tables.items():
-        data[table].update({k: v for k, v in values.items() if v is not None})
-    return rig_from_dict(data)
+    """``rig`` with the given (not None) fields of some tables replaced (:meth:`Frozen.with_values`)."""
+    return rig.with_values(
+        {f"{t}.{k}": v for t, vals in tables.items() for k, v in vals.items() if v is not None}
+    )

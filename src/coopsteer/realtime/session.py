@@ -22,8 +22,6 @@ condition is run into the same layout.
 
 from __future__ import annotations
 
-import json
-import os
 import re
 import time
 from dataclasses import dataclass, field, replace
@@ -40,11 +38,11 @@ from coopsteer.realtime.devices.base import Device
 from coopsteer.realtime.logger import STREAM_SUFFIX, recover
 from coopsteer.realtime.loop import NEXT, DriveResult, run_drive
 from coopsteer.realtime.safety import INTERRUPTED, STOP_KEY, WINDOW_CLOSED, Fault
+from coopsteer.results import MANIFEST, provenance, read_manifest, write_json_atomic
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.params import VIRTUAL
 from coopsteer.sim.run import Trial
-from coopsteer.study.conduct import MANIFEST, read_manifest
 from coopsteer.study.design import condition_order, log_name
 
 TIMING = "timing.json"
@@ -99,6 +97,7 @@ class SessionPlan:
         person = self.device != "virtual"
         return {
             "version": __version__,
+            "provenance": provenance(),
             "kind": "realtime-free-drive" if self.free else "realtime-session",
             "seed": self.seed,
             "scenarios": [self.scenario.name],
@@ -130,12 +129,6 @@ def _comparable(manifest: dict) -> dict:
         k: manifest.get(k)
         for k in ("kind", "seed", "scenarios", "participant", "order", "device", "settings", "scenario_def")
     }
-
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=str))
-    os.replace(tmp, path)
 
 
 def measured_done(path: Path) -> bool:
@@ -208,7 +201,7 @@ class Session:
     # -- folder -------------------------------------------------------------------------
     def _save_manifest(self, status: str) -> None:
         self.manifest["status"] = status
-        _write_json(self.out / MANIFEST, self.manifest)
+        write_json_atomic(self.out / MANIFEST, self.manifest)
 
     def _save_timing(self) -> None:
         periods = [r.periods for r in self.results if r.periods.size]
@@ -231,7 +224,7 @@ class Session:
             }
             for r in self.results
         ]
-        _write_json(self.out / TIMING, summary)
+        write_json_atomic(self.out / TIMING, summary)
 
     # -- one drive ----------------------------------------------------------------------
     def _trial(self, condition: str, scenario: Scenario, duration_s: float | None) -> Trial:

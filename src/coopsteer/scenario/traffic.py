@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from coopsteer._jit import jit
-from coopsteer.config import ConfigError, _describe
+from coopsteer.config import ConfigError, describe_error
 
 TRAFFIC_DTYPE = np.dtype(
     [("x0", "f8"), ("speed", "f8"), ("lane", "i8"), ("length", "f8"), ("head", "i8"), ("min_gap", "f8")]
@@ -127,7 +127,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as err:
-        raise ScenarioError(f"{source}: {_describe(err)}") from None
+        raise ScenarioError(f"{source}: {describe_error(err)}") from None
 
 
 @jit

@@ -174,7 +174,7 @@ class TrialResult:
 
     def plot(self, path: str | Path | None = None):
         """A Fig. 5-style time course; saved to ``path`` when given. Returns the figure."""
-        from coopsteer.study.figures import time_course
+        from coopsteer.sim.plot import time_course
 
         return time_course(self.to_pandas(), self.meta, path)
 

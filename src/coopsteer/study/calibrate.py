@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics
-from coopsteer.config import CONDITIONS, Settings, settings_from_dict
+from coopsteer.config import CONDITIONS, Settings
 from coopsteer.driver.population import sample
 from coopsteer.scenario import load_scenario
 from coopsteer.sim.run import Trial, run_trial
@@ -70,15 +70,12 @@ def current_value(settings: Settings, name: str) -> float:
 
 def with_values(settings: Settings, values: dict[str, float]) -> Settings:
     """Settings with calibration parameters replaced (driver means are clipped into their bounds)."""
-    data = settings.model_dump()
+    clipped = {}
     for name, value in values.items():
         table, field = name.split(".", 1)
-        if table == "driver":
-            d = data["driver"][field]
-            d["mean"] = float(np.clip(value, d["low"], d["high"]))
-        else:
-            data[table][field] = float(value)
-    return settings_from_dict(data)
+        d = getattr(settings, table).model_dump().get(field) if table == "driver" else None
+        clipped[name] = float(np.clip(value, d["low"], d["high"])) if d else float(value)
+    return settings.with_values(clipped)
 
 
 def evaluate(settings: Settings, n: int = 10, seed: int = 1) -> tuple[float, pd.DataFrame, float]:

@@ -9,7 +9,7 @@ refuses, so nothing written is mixed up or lost.
 
 from __future__ import annotations
 
-import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,12 +18,33 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from coopsteer import __version__
 from coopsteer.config import ConfigError, Settings, check_seed
 from coopsteer.driver.population import Participant, sample
-from coopsteer.scenario.traffic import load_scenario
+from coopsteer.results import LOGS, MANIFEST, provenance, read_manifest, same_study, write_json_atomic
+from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.sim.log import read_parquet
-from coopsteer.sim.run import Trial, run_trial
+from coopsteer.sim.run import Trial, TrialResult, run_trial
 from coopsteer.study.design import TrialSpec, design
 
-MANIFEST = "manifest.json"
+_SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+def check_scenario(settings: Settings, scenario: Scenario, source: str) -> None:
+    """Refuse a scenario a study cannot use with these settings (ConfigError naming the fix).
+
+    Its name must be usable in file names and tables, and a road of one lane cannot hold a
+    scenario whose slower vehicles ahead in the travel lane must be overtaken.
+    """
+    if not _SAFE_NAME.match(scenario.name):
+        raise ConfigError(
+            f"scenario {source}: name {scenario.name!r} must be letters, digits, '_', '.' or '-' "
+            '(it names the log files and the tables); set name = "..." in the file'
+        )
+    host_mps = settings.vehicle.speed_mps
+    blocking = [v.id for v in scenario.vehicle if v.lane == 0 and v.x_m > 0 and v.speed_kph / 3.6 < host_mps]
+    if settings.road.n_lanes < 2 and blocking:
+        raise ConfigError(
+            f"road.n_lanes = 1 leaves no lane to overtake the slower vehicles of scenario "
+            f"'{scenario.name}' ({', '.join(blocking[:3])}...); use road.n_lanes = 2 or more"
+        )
 
 
 @dataclass(frozen=True)
@@ -42,8 +63,20 @@ class StudyPlan:
             raise ConfigError(f"a study needs at least one participant, not {self.n_participants}")
         if not self.scenarios:
             raise ConfigError("a study needs at least one scenario")
-        for name in self.scenarios:
-            load_scenario(name)
+        seen: dict[str, str] = {}
+        for source in self.scenarios:
+            scenario = load_scenario(source)
+            check_scenario(self.settings, scenario, source)
+            if scenario.name in seen:
+                raise ConfigError(
+                    f"scenarios {seen[scenario.name]} and {source} are both named '{scenario.name}'; "
+                    'give each scenario once, and a copied scenario file its own name = "..."'
+                )
+            seen[scenario.name] = source
+
+    def scenario_names(self) -> tuple[str, ...]:
+        """The scenarios' own names (a file's ``name``), in the order given."""
+        return tuple(load_scenario(s).name for s in self.scenarios)
 
     def participants(self) -> list[Participant]:
         return sample(self.n_participants, self.seed, self.settings.driver)
@@ -59,34 +92,49 @@ class StudyPlan:
         }
 
 
-def _comparable(manifest: dict) -> dict:
-    return {k: v for k, v in manifest.items() if k not in ("version", "design", "status")}
-
-
-def read_manifest(folder: Path) -> dict | None:
-    """The manifest of a study or session folder, or None if it has none (ConfigError if unreadable)."""
-    path = folder / MANIFEST
-    if not path.exists():
-        return None
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:
-        raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
-
-
 def prepare_folder(out: Path, plan: StudyPlan) -> dict:
     """Create ``out`` or check that it holds this same study; return the manifest."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "logs").mkdir(exist_ok=True)
-    manifest = plan.manifest()
     old = read_manifest(out)
-    if old is not None:
-        if _comparable(old) != _comparable(manifest):
-            raise ConfigError(
-                f"{out} holds a study with other settings, seed or participants; "
-                "use another --out folder (or remove it) to run this one"
-            )
+    manifest = plan.manifest()
+    if old is not None and not same_study(old, manifest):
+        raise ConfigError(
+            f"{out} holds a study with other settings, seed or participants; "
+            "use another --out folder (or remove it) to run this one"
+        )
+    (out / LOGS).mkdir(parents=True, exist_ok=True)
     return manifest
+
+
+def simulate_one(
+    settings: Settings, scenario: str | Path, condition: str, participant: int, seed: int
+) -> TrialResult:
+    """Simulate one trial: participant number ``participant`` (1-based) of the population of ``seed``.
+
+    Parameters
+    ----------
+    settings : Settings
+        The settings; ``condition`` replaces their ``assist.condition``.
+    scenario : str or Path
+        ``"A"``, ``"B"`` or a scenario file.
+    condition : str
+        ``"none"``, ``"gain_tuned"`` or ``"tlc"``.
+    participant : int
+        Which participant of the sampled population drives, from 1.
+    seed : int
+        Seed of the population and of the trial's noise.
+
+    Returns
+    -------
+    TrialResult
+        The log and its metadata (``.save()``, ``.plot()``, ``.to_pandas()``).
+    """
+    if isinstance(participant, bool) or not isinstance(participant, int) or participant < 1:
+        raise ConfigError(f"participant {participant!r} must be a whole number 1 or more")
+    settings = settings.with_condition(condition)
+    scen = load_scenario(scenario)
+    check_scenario(settings, scen, str(scenario))
+    person = sample(participant, check_seed(seed), settings.driver)[participant - 1]
+    return run_trial(Trial(settings, person, scen, seed))
 
 
 def _done(path: Path) -> bool:
@@ -101,7 +149,7 @@ def _done(path: Path) -> bool:
 
 def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], out: Path) -> Path:
     """Simulate one trial of the design and write its log atomically."""
-    scenario = load_scenario(spec.scenario)
+    scenario = load_scenario(plan.scenarios[plan.scenario_names().index(spec.scenario)])
     trial = Trial(
         plan.settings.with_condition(spec.condition),
         participants[spec.participant_index],
@@ -110,7 +158,7 @@ def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], 
     )
     result = run_trial(trial)
     result.meta.update(position=spec.position)
-    return result.save(out / "logs" / spec.log_name)
+    return result.save(out / LOGS / spec.log_name)
 
 
 def run_study(
@@ -125,10 +173,11 @@ def run_study(
     out = Path(out)
     manifest = prepare_folder(out, plan)
     participants = plan.participants()
-    specs = design(plan.scenarios, [p.id for p in participants], plan.seed)
+    specs = design(plan.scenario_names(), [p.id for p in participants], plan.seed)
     manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
-    (out / MANIFEST).write_text(json.dumps(manifest, indent=1))
-    todo = [s for s in specs if not _done(out / "logs" / s.log_name)]
+    manifest["provenance"] = provenance()
+    write_json_atomic(out / MANIFEST, manifest)
+    todo = [s for s in specs if not _done(out / LOGS / s.log_name)]
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, disable=not progress, transient=True) as bar:
         task = bar.add_task("simulating trials", total=len(specs), completed=len(specs) - len(todo))

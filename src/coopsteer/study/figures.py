@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -11,42 +9,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from coopsteer.sim.plot import PANELS, status_axis  # noqa: E402
+
 CONDITION_LABELS = {"none": "No system", "gain_tuned": "Gain-tuned", "tlc": "TLC"}
 CONDITION_COLORS = {"none": "#777777", "gain_tuned": "#1f77b4", "tlc": "#d62728"}
-PANELS = (
-    ("y", "lateral position y [m]"),
-    ("y_d", "target lane centre y_d [m]"),
-    ("state", "cooperative status"),
-    ("K", "gain K [N·m/m]"),
-    ("tau_c", "driver torque τ_c [N·m]"),
-    ("tau_das", "assist torque τ_das [N·m]"),
-)
-
-
-def time_course(frame: pd.DataFrame, meta: dict | None = None, path: str | Path | None = None):
-    """Fig. 5-style time course of one trial: y, y_d, state, K, tau_c, tau_das against time."""
-    meta = meta or {}
-    fig, axes = plt.subplots(len(PANELS), 1, figsize=(10, 11), sharex=True)
-    for ax, (col, label) in zip(axes, PANELS, strict=True):
-        if col == "state":
-            ax.step(frame["t"], frame[col], where="post", lw=0.8)
-            ax.set_yticks([1, 2, 3, 4], ["I", "II", "III", "IV"])
-            ax.invert_yaxis()
-        else:
-            ax.plot(frame["t"], frame[col], lw=0.8)
-        if col == "y" and "y_ref" in frame:
-            ax.plot(frame["t"], frame["y_ref"], "k:", lw=0.6, label="driver's reference")
-            ax.legend(loc="upper right", fontsize=8)
-        ax.set_ylabel(label, fontsize=8)
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("time t [s]")
-    title = " · ".join(str(meta[k]) for k in ("scenario", "participant", "condition") if k in meta)
-    fig.suptitle(f"Time course {title}".strip())
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
 
 
 def lane_change_courses(
@@ -84,8 +50,7 @@ def lane_change_courses(
         ax.axvline(0, color="k", lw=0.5, ls=":")
         ax.grid(alpha=0.3)
         if col == "state":
-            ax.set_yticks([1, 2, 3, 4], ["I", "II", "III", "IV"])
-            ax.set_ylim(4.5, 0.5)
+            status_axis(ax)
     axes[0].legend(fontsize=7, loc="best")
     axes[-1].set_xlabel("time from marker crossing [s]")
     fig.suptitle(title, fontsize=10)

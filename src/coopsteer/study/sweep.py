@@ -18,40 +18,51 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from coopsteer.analysis import PAPER_METRICS  # noqa: E402
-from coopsteer.config import ConfigError, Settings, settings_from_dict  # noqa: E402
+from coopsteer.config import ConfigError, Settings  # noqa: E402
 from coopsteer.study.conduct import StudyPlan, run_study  # noqa: E402
 from coopsteer.study.figures import CONDITION_COLORS, CONDITION_LABELS  # noqa: E402
 from coopsteer.study.report import build_outputs  # noqa: E402
 
 
+def _number(item: str):
+    """``"5"`` -> 5, ``"0.25"`` -> 0.25, anything else stays text."""
+    for kind in (int, float):
+        try:
+            return kind(item)
+        except ValueError:
+            pass
+    return item
+
+
 def parse_assignment(text: str) -> tuple[str, list]:
-    """``"table.field=v1,v2"`` -> (``"table.field"``, [v1, v2]) with numbers as floats."""
+    """``"table.field=v1,v2"`` -> (``"table.field"``, [v1, v2]); whole numbers stay integers.
+
+    Parameters
+    ----------
+    text : str
+        The ``--set`` argument.
+
+    Returns
+    -------
+    tuple
+        The dotted key and the list of values, each an int, a float or a string.
+    """
     if "=" not in text:
         raise ConfigError(f"--set {text!r} needs the form table.field=value1,value2,...")
     key, raw = text.split("=", 1)
-    values = []
-    for item in raw.split(","):
-        item = item.strip()
-        try:
-            values.append(float(item))
-        except ValueError:
-            values.append(item)
-    if not values or values == [""]:
-        raise ConfigError(f"--set {text!r} has no values")
-    return key.strip(), values
+    key = key.strip()
+    values = [_number(item.strip()) for item in raw.split(",")]
+    if not values or "" in values:
+        raise ConfigError(f"--set {text!r} has an empty value; give table.field=value1,value2,...")
+    if key == "assist.condition":
+        raise ConfigError("--set assist.condition: every study runs all conditions; sweep another setting")
+    if len(set(map(str, values))) != len(values):
+        raise ConfigError(f"--set {text!r} gives a value twice; give each value once")
+    return key, values
 
 
-def _with(settings: Settings, key: str, value) -> Settings:
-    """The settings with ``table.field`` set to ``value`` (for ``driver.<name>``: its mean), validated."""
-    table, _, field = key.partition(".")
-    data = settings.model_dump()
-    if table not in data or field not in data[table]:
-        raise ConfigError(f"--set: '{key}' is not a setting (use table.field or driver.<name>)")
-    if table == "driver":
-        data[table][field]["mean"] = value
-    else:
-        data[table][field] = value
-    return settings_from_dict(data)
+def _folder_name(key: str, value) -> str:
+    return f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}"
 
 
 def run_sweep(
@@ -66,10 +77,10 @@ def run_sweep(
 ) -> pd.DataFrame:
     """One study per value; returns (and writes) the combined table."""
     out = Path(out)
-    plans = [(v, StudyPlan(_with(base, key, v), scenarios, participants, seed)) for v in values]
+    plans = [(v, StudyPlan(base.with_values({key: v}), scenarios, participants, seed)) for v in values]
     rows = []
     for value, plan in plans:
-        folder = out / f"{key}={value:g}" if isinstance(value, float) else out / f"{key}={value}"
+        folder = out / _folder_name(key, value)
         run_study(folder, plan, workers=workers)
         build_outputs(folder)
         table = pd.read_csv(folder / "table2.csv")

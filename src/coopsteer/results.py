@@ -1,0 +1,182 @@
+"""The results folder of a study or a real-time session: its file names, manifest and writes.
+
+One module owns the layout every command that writes a folder shares (``coopsteer study``,
+``sweep``, ``drive``)::
+
+    manifest.json   settings, seed, design, provenance (see :func:`provenance`)
+    logs/           one Parquet log per trial
+    metrics.csv  table2.csv  table2.md  stats.csv  figures/  report.html
+
+Every file is written atomically (a temporary file in the same folder, then
+:func:`os.replace`), so an interrupted write leaves the old file or none, never half of one.
+Output paths are checked before any work starts: an ``--out`` that is an existing file, or
+whose folder cannot be created or written, is refused with a :class:`OutputError`.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+from importlib import metadata
+from pathlib import Path
+
+from coopsteer.config import ConfigError
+
+MANIFEST = "manifest.json"
+LOGS = "logs"
+FIGURES = "figures"
+METRICS_CSV = "metrics.csv"
+TABLE2_CSV = "table2.csv"
+TABLE2_MD = "table2.md"
+STATS_CSV = "stats.csv"
+REPORT = "report.html"
+
+#: Libraries whose versions every manifest records (their results depend on them).
+LIBRARIES = ("numpy", "scipy", "numba", "pandas", "pyarrow", "matplotlib", "pydantic", "dask")
+#: Manifest keys that describe the run, not the study; two runs of one study may differ in them.
+RUN_KEYS = ("version", "provenance", "design", "status")
+
+
+class OutputError(ConfigError):
+    """An output path cannot be written: it is a file where a folder is needed, or not writable."""
+
+
+def _nearest_existing(path: Path) -> Path:
+    path = path.absolute()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def check_folder(out: str | Path, option: str = "--out") -> Path:
+    """``out`` as a Path if it is, or can be created as, a writable folder; else :class:`OutputError`.
+
+    Nothing is created. Parameters: ``out`` the folder, ``option`` the name the message uses.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{option} {out} is an existing file; give a folder (new or of this study)")
+    base = _nearest_existing(out)
+    if not base.is_dir():
+        raise OutputError(f"{option} {out}: {base} is a file, so the folder cannot be made; choose another")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise OutputError(f"{option} {out}: {base} is not writable; choose a folder you can write to")
+    return out
+
+
+def check_file(path: str | Path, suffixes: tuple[str, ...], option: str = "--out") -> Path:
+    """``path`` as a Path if a file with one of ``suffixes`` can be written there; else OutputError.
+
+    The folder must exist and be writable, and ``path`` must not be a folder. Nothing is written.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{option} {path} is a folder; give a file name ending in {' or '.join(suffixes)}")
+    if path.suffix.lower() not in suffixes:
+        raise OutputError(
+            f"{option} {path} must end in {' or '.join(suffixes)} (the format is chosen by the suffix)"
+        )
+    parent = path.absolute().parent
+    if not parent.is_dir():
+        raise OutputError(f"{option} {path}: folder {parent} does not exist; create it or choose another")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"{option} {path}: folder {parent} is not writable; choose another")
+    return path
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`write_bytes_atomic`)."""
+    return write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_json_atomic(path: str | Path, data: dict) -> Path:
+    """Write ``data`` as indented JSON to ``path`` atomically."""
+    return write_text_atomic(path, json.dumps(data, indent=1, default=str))
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def read_manifest(folder: str | Path) -> dict | None:
+    """The manifest of a study or session folder, or None if it has none.
+
+    A folder that is a file or cannot be written is refused (:class:`OutputError`), and an
+    unreadable manifest too, so a command stops before any work.
+    """
+    folder = check_folder(folder)
+    path = folder / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise OutputError(f"{path} is not valid JSON; use another --out folder or remove it") from None
+
+
+def same_study(old: dict, new: dict) -> bool:
+    """Whether two manifests describe the same study (they may differ in :data:`RUN_KEYS`)."""
+
+    def comparable(m: dict) -> dict:
+        return {k: v for k, v in m.items() if k not in RUN_KEYS}
+
+    return comparable(old) == comparable(new)
+
+
+def git_commit(path: Path | None = None) -> str | None:
+    """The git commit of the checkout holding coopsteer's source (``+dirty`` if edited), or None."""
+    path = path or Path(__file__).resolve().parent
+    try:
+        run = subprocess.run(
+            ["git", "-C", str(path), "describe", "--always", "--dirty=+dirty", "--abbrev=40"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return run.stdout.strip() or None if run.returncode == 0 else None
+
+
+def _version(name: str) -> str | None:
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def provenance() -> dict:
+    """Where and with what a result was made: version, git commit, date (UTC), host, Python, libraries."""
+    from coopsteer import __version__
+
+    return {
+        "coopsteer": __version__,
+        "git_commit": git_commit(),
+        "date_utc": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+        "host": platform.node(),
+        "platform": platform.platform(),
+        "python": sys.version.split()[0],
+        "libraries": {name: _version(name) for name in LIBRARIES},
+    }

@@ -1,0 +1,77 @@
+"""The per-trial figure: a Fig. 5-style time course of one log (``TrialResult.plot``).
+
+It sits beside the runs that make the logs, so a trial can draw itself without importing the
+study; the study's figures (:mod:`coopsteer.study.figures`) reuse its panels. matplotlib is
+imported when a figure is drawn, not when the module is.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from coopsteer.codes import Status
+
+#: (log column, axis label) of the panels of Figs. 5-6, top to bottom.
+PANELS = (
+    ("y", "lateral position y [m]"),
+    ("y_d", "target lane centre y_d [m]"),
+    ("state", "cooperative status"),
+    ("K", "gain K [N·m/m]"),
+    ("tau_c", "driver torque τ_c [N·m]"),
+    ("tau_das", "assist torque τ_das [N·m]"),
+)
+#: File suffixes matplotlib can write a figure as.
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
+def status_axis(ax) -> None:
+    """Label a cooperative-status axis I-IV (Table 1), I at the top as in Figs. 5-6."""
+    ax.set_yticks([int(s) for s in Status], [s.roman for s in Status])
+    ax.set_ylim(len(Status) + 0.5, 0.5)
+
+
+def time_course(frame: pd.DataFrame, meta: dict | None = None, path: str | Path | None = None):
+    """Fig. 5-style time course of one trial: y, y_d, state, K, tau_c, tau_das against time.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One trial's log (columns of :data:`coopsteer.sim.log.COLUMNS`; time ``t`` in s).
+    meta : dict, optional
+        The log's metadata; its scenario, participant and condition title the figure.
+    path : str or Path, optional
+        Where to save the figure (the suffix chooses the format); the figure is closed then.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    meta = meta or {}
+    fig, axes = plt.subplots(len(PANELS), 1, figsize=(10, 11), sharex=True)
+    for ax, (col, label) in zip(axes, PANELS, strict=True):
+        if col == "state":
+            ax.step(frame["t"], frame[col], where="post", lw=0.8)
+            status_axis(ax)
+        else:
+            ax.plot(frame["t"], frame[col], lw=0.8)
+        if col == "y" and "y_ref" in frame:
+            ax.plot(frame["t"], frame["y_ref"], "k:", lw=0.6, label="driver's reference")
+            ax.legend(loc="upper right", fontsize=8)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time t [s]")
+    title = " · ".join(str(meta[k]) for k in ("scenario", "participant", "condition") if k in meta)
+    fig.suptitle(f"Time course {title}".strip())
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig

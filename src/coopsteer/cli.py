@@ -1,16 +1,19 @@
-"""The ``coopsteer`` command line: thin Typer commands over the library.
+"""The ``coopsteer`` command line: it parses arguments and calls one library function per command.
 
-Every command turns a known kind of bad input into one line on stderr and exit code 2.
+Every command is wrapped in :func:`coopsteer.errors.reports_errors`: bad input becomes one line
+on stderr and exit code 2. Output paths are checked before any work starts. The library is
+imported inside each command, so ``coopsteer --help`` starts without pandas, scipy or numba.
 """
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
+from coopsteer import __version__
 from coopsteer.config import CONDITIONS, Settings, load_config
 from coopsteer.errors import UserError, reports_errors
 
@@ -18,12 +21,44 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     help="Haptic shared control of steering based on cooperative status (JHRI 2015).",
 )
 
 
 def settings_from(path: Path | None) -> Settings:
+    """The settings of ``--config`` (the defaults without it)."""
     return load_config(path) if path is not None else Settings()
+
+
+def scenario_list(text: str) -> tuple[str, ...]:
+    """``"A,B"`` -> ``("A", "B")``; an empty list is refused."""
+    names = tuple(s.strip() for s in text.split(",") if s.strip())
+    if not names:
+        raise UserError("--scenarios is empty; give e.g. A,B")
+    return names
+
+
+def at_least_one(**counts: int) -> None:
+    """Refuse a count below 1, naming its option."""
+    for name, value in counts.items():
+        if value < 1:
+            raise UserError(f"--{name} {value} must be 1 or more")
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"coopsteer {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main_options(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="print the version and exit")
+    ] = False,
+):
+    """Haptic shared control of steering based on cooperative status (JHRI 2015)."""
 
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", "-c", help="settings TOML file")]
@@ -38,34 +73,38 @@ def run(
         int, typer.Option(help="participant number, 1-based, of the default population")
     ] = 1,
     seed: Annotated[int, typer.Option(help="seed of the population and of the trial's noise")] = 2015,
-    out: Annotated[Path, typer.Option(help="Parquet log to write")] = Path("run.parquet"),
-    plot: Annotated[Path | None, typer.Option(help="PNG of the Fig. 5-style time course")] = None,
+    out: Annotated[Path, typer.Option(help="Parquet log to write (.parquet)")] = Path("run.parquet"),
+    plot: Annotated[
+        Path | None, typer.Option(help="figure of the Fig. 5-style time course (.png, .pdf, .svg)")
+    ] = None,
     config: ConfigOpt = None,
 ):
     """Simulate one trial and write its log (and optionally its figure)."""
     from rich.console import Console
 
-    from coopsteer.driver.population import sample
-    from coopsteer.scenario import load_scenario
-    from coopsteer.sim.run import Trial, run_trial
+    from coopsteer.results import check_file
+    from coopsteer.sim.plot import FIGURE_SUFFIXES
+    from coopsteer.study.conduct import simulate_one
 
     if condition not in CONDITIONS:
         raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
     if participant < 1:
         raise UserError(f"--participant {participant} must be 1 or more")
-    settings = settings_from(config).with_condition(condition)
-    scen = load_scenario(scenario)
-    person = sample(participant, seed, settings.driver)[participant - 1]
+    check_file(out, (".parquet",))
+    if plot is not None:
+        check_file(plot, FIGURE_SUFFIXES, "--plot")
+    settings = settings_from(config)
     console = Console(stderr=True)
     with console.status("compiling and simulating (the first run compiles, later ones are cached)"):
-        result = run_trial(Trial(settings, person, scen, seed))
+        result = simulate_one(settings, scenario, condition, participant, seed)
     result.save(out)
     if plot is not None:
         result.plot(plot)
     m = result.meta
     console.print(
-        f"{scen.name} {person.id} {condition}: {m['duration_s']:.1f} s, {m['lane_changes']} lane "
-        f"changes, {m['collisions']} collision samples, completed={m['completed']} -> {out}"
+        f"{m['scenario']} {m['participant']} {condition}: {m['duration_s']:.1f} s, {m['lane_changes']} "
+        f"lane changes, {m['collisions']} collision samples, completed={m['completed']} -> {out}",
+        markup=False,
     )
 
 
@@ -83,52 +122,58 @@ def study(
     config: ConfigOpt = None,
 ):
     """Run the virtual user study and write its folder: logs, metrics, Table 2, figures, report."""
-    from coopsteer.study.conduct import StudyPlan, run_study
-    from coopsteer.study.report import build_outputs
+    from coopsteer.results import check_folder
+    from coopsteer.study.conduct import StudyPlan, conduct_study
 
-    if participants < 1:
-        raise UserError(f"--participants {participants} must be 1 or more")
-    if workers < 1:
-        raise UserError(f"--workers {workers} must be 1 or more")
-    names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
-    if not names:
-        raise UserError("--scenarios is empty; give e.g. A,B")
-    plan = StudyPlan(settings_from(config), names, participants, seed)
-    summary = run_study(out, plan, workers=workers, scheduler=scheduler)
-    report = build_outputs(out)
+    at_least_one(participants=participants, workers=workers)
+    check_folder(out)
+    plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed)
+    summary = conduct_study(out, plan, workers=workers, scheduler=scheduler)
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
-        f"done). Report: {report.resolve()}"
+        f"done). Report: {summary['report'].resolve()}"
     )
 
 
 @app.command()
 @reports_errors
 def metrics(
-    logs: Annotated[list[Path], typer.Argument(help="trial logs (Parquet or CSV in the log schema)")],
+    logs: Annotated[list[Path], typer.Argument(help="trial logs (Parquet, or CSV in the log schema)")],
     out: Annotated[Path | None, typer.Option(help="CSV to write; printed when omitted")] = None,
+    traffic_side: Annotated[
+        Literal["left", "right"] | None,
+        typer.Option(help="side traffic keeps to (default: the log's settings, else left)"),
+    ] = None,
+    lane_width: Annotated[
+        float | None, typer.Option(help="lane width [m] (default: the log's settings, else 3.0)")
+    ] = None,
+    resample: Annotated[
+        float | None, typer.Option(metavar="RATE", help="resample each log to RATE Hz first (jittered time)")
+    ] = None,
+    time_unit: Annotated[Literal["s", "ms"], typer.Option(help="unit of the logs' t column")] = "s",
+    keep_going: Annotated[
+        bool, typer.Option(help="score the good logs, list the bad ones, exit 2 at the end")
+    ] = False,
 ):
     """Segment and score your own logs with the paper's metrics (one row per log)."""
-    import pandas as pd
+    from coopsteer.analysis.own_logs import score_files
+    from coopsteer.results import check_file, write_text_atomic
 
-    from coopsteer.analysis import metrics as score
-    from coopsteer.sim.log import read_log
-
-    rows = []
-    for path in logs:
-        frame, meta = read_log(path)
-        road = meta.get("settings", {}).get("road", {})
-        row = score(
-            frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
-        )
-        row.insert(0, "log", str(path))
-        rows.append(row)
-    table = pd.concat(rows, ignore_index=True)
-    if out is None:
-        typer.echo(table.to_string(index=False))
-    else:
-        table.to_csv(out, index=False)
-        typer.echo(f"wrote {out}")
+    if out is not None:
+        check_file(out, (".csv",))
+    scored = score_files(logs, lane_width, traffic_side, resample, time_unit, keep_going)
+    for line in scored.warnings:
+        typer.echo(f"coopsteer: warning: {line}", err=True)
+    if not scored.table.empty:
+        if out is None:
+            typer.echo(scored.table.to_string(index=False))
+        else:
+            write_text_atomic(out, scored.table.to_csv(index=False))
+            typer.echo(f"wrote {out} ({len(scored.table)} logs)")
+    if scored.failures:
+        for line in scored.failures:
+            typer.echo(f"coopsteer: {' '.join(line.split())}", err=True)
+        raise UserError(f"{len(scored.failures)} of {len(logs)} logs could not be scored (listed above)")
 
 
 @app.command()
@@ -143,13 +188,15 @@ def sweep(
     config: ConfigOpt = None,
 ):
     """Repeat the study over values of one setting; see the effect on the paper's metrics."""
+    from coopsteer.results import check_folder
     from coopsteer.study.sweep import parse_assignment, run_sweep
 
-    if participants < 1 or workers < 1:
-        raise UserError("--participants and --workers must be 1 or more")
+    at_least_one(participants=participants, workers=workers)
+    check_folder(out)
     key, values = parse_assignment(set_)
-    names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
-    table = run_sweep(out, settings_from(config), key, values, names, participants, seed, workers)
+    table = run_sweep(
+        out, settings_from(config), key, values, scenario_list(scenarios), participants, seed, workers
+    )
     typer.echo(f"{len(values)} studies, {len(table)} rows -> {(out / 'sweep.csv').resolve()}")
 
 
@@ -172,8 +219,7 @@ def calibrate(
     from coopsteer.study.calibrate import calibrate as fit
     from coopsteer.study.calibrate import current_value, evaluate
 
-    if participants < 1:
-        raise UserError(f"--participants {participants} must be 1 or more")
+    at_least_one(participants=participants)
     if evals < 0:
         raise UserError(f"--evals {evals} must be 0 (score only) or more")
     settings = settings_from(config)
@@ -195,11 +241,31 @@ def calibrate(
     typer.echo(f"loss {value:.2f}; gain-tuned lane changes followed by the target switch: {followed:.1%}")
 
 
-def _register_realtime() -> None:
-    try:
-        from coopsteer.realtime.commands import drive, wheel_app
-    except ImportError:
+@app.command("settings")
+@reports_errors
+def settings_command(
+    config: ConfigOpt = None,
+    rig: Annotated[bool, typer.Option(help="the real-time rig's settings instead of the model's")] = False,
+    markdown: Annotated[bool, typer.Option(help="as the Markdown page docs/settings.md")] = False,
+):
+    """Print every setting as annotated TOML (unit, range, default): the file to copy and edit."""
+    from coopsteer.config import settings_markdown, settings_toml
+
+    if markdown:
+        typer.echo(settings_markdown(), nl=False)
         return
+    if rig:
+        from coopsteer.realtime.config import load_rig
+
+        typer.echo(settings_toml(load_rig(config)), nl=False)
+        return
+    typer.echo(settings_toml(settings_from(config)), nl=False)
+
+
+def _register_realtime() -> None:
+    """Add ``drive`` and ``wheel``; a broken import of the real-time layer is an error, not a lost command."""
+    from coopsteer.realtime.commands import drive, wheel_app
+
     app.command()(reports_errors(drive))
     app.add_typer(wheel_app, name="wheel", help="force-feedback wheel tools")
 
@@ -208,6 +274,7 @@ _register_realtime()
 
 
 def main() -> None:  # pragma: no cover - console entry
+    """Run the command line."""
     app()
 
 

@@ -8,9 +8,10 @@ say so; the properties convert them to SI for the code.
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args, get_origin
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -58,8 +59,8 @@ class VehicleConfig(Frozen):
     """Linear single-track vehicle (Section 5.1: E-Class sedan, 3.05 m wheelbase, 60 km/h)."""
 
     speed_kph: float = Field(60.0, gt=0, le=250, description="constant forward speed V [km/h]")
-    mass_kg: float = Field(1800.0, gt=0)
-    yaw_inertia_kgm2: float = Field(3800.0, gt=0)
+    mass_kg: float = Field(1800.0, gt=0, description="vehicle mass m")
+    yaw_inertia_kgm2: float = Field(3800.0, gt=0, description="yaw moment of inertia I_z")
     lf_m: float = Field(1.40, gt=0, description="CG to front axle")
     lr_m: float = Field(1.65, gt=0, description="CG to rear axle")
     cf_n_per_rad: float = Field(120e3, gt=0, description="front axle cornering stiffness")
@@ -90,8 +91,8 @@ class SteeringConfig(Frozen):
 class RoadConfig(Frozen):
     """Straight road with parallel lanes; lane 0 is the travel lane (centre y = 0)."""
 
-    lane_width_m: float = Field(3.0, gt=0, le=10)
-    n_lanes: int = Field(2, ge=1, le=6)
+    lane_width_m: float = Field(3.0, gt=0, le=10, description="width of every lane")
+    n_lanes: int = Field(2, ge=1, le=6, description="number of lanes; lane 1 is the overtaking lane")
     traffic_side: Literal["left", "right"] = Field("left", description="the side traffic keeps to")
 
 
@@ -108,7 +109,7 @@ class EstimatorConfig(Frozen):
 class AssistConfig(Frozen):
     """The lane-keeping assist (Eqs. 11-15)."""
 
-    condition: Condition = "gain_tuned"
+    condition: Condition = Field("gain_tuned", description="the assist of a single run (a study runs all)")
     k0_nm_per_m: float = Field(0.5, ge=0, le=50, description="K0 of Eq. 12")
     a: float = Field(10.0, gt=0, description="sigmoid slope of Eq. 12 [s/(N*m^2)]")
     b: float = Field(0.4, description="sigmoid offset of Eq. 12")
@@ -134,10 +135,10 @@ class SimConfig(Frozen):
 class Distribution(Frozen):
     """A truncated normal distribution of one driver parameter: mean, sd, and its bounds."""
 
-    mean: float
-    sd: float = Field(ge=0)
-    low: float
-    high: float
+    mean: float = Field(description="mean, before truncation")
+    sd: float = Field(ge=0, description="standard deviation, before truncation")
+    low: float = Field(description="lower bound")
+    high: float = Field(description="upper bound")
 
     @model_validator(mode="after")
     def _ordered(self) -> Distribution:
@@ -282,13 +283,160 @@ def settings_from_dict(data: dict, model: type[BaseModel] = Settings):
         raise ConfigError(describe_error(err)) from None
 
 
+def read_toml(path: str | Path, what: str = "settings file") -> dict:
+    """The table of a TOML file; :class:`ConfigError` naming the file if it is missing, a folder,
+    not UTF-8 or not valid TOML."""
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{what} {path} is a folder; pass the path to a .toml file")
+    if not path.is_file():
+        raise ConfigError(f"{what} {path} does not exist; pass the path to a .toml file")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"{what} {path} is not UTF-8 text; save it as UTF-8 TOML") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
+
+
 def load_config(path: str | Path) -> Settings:
     """Read a TOML settings file; every table is optional, every key is checked."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"settings file {path} does not exist; pass the path to a .toml file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"settings file {path} is not valid TOML: {exc}") from None
-    return settings_from_dict(data)
+    return settings_from_dict(read_toml(path))
+
+
+#: Unit of a field, read from the end of its name (names carry their units, as the log's columns do).
+NAME_UNITS = (
+    ("_rad_per_s", "rad/s"),
+    ("_nm_per_s", "N*m/s"),
+    ("_nms_per_rad", "N*m*s/rad"),
+    ("_n_per_rad", "N/rad"),
+    ("_nm_per_rad", "N*m/rad"),
+    ("_nm_per_m", "N*m/m"),
+    ("_kgm2", "kg*m^2"),
+    ("_kph", "km/h"),
+    ("_mps", "m/s"),
+    ("_hz", "Hz"),
+    ("_kg", "kg"),
+    ("_nm", "N*m"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_ms", "ms"),
+    ("_us", "us"),
+    ("_m", "m"),
+    ("_s", "s"),
+)
+_BOUNDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+
+
+def unit_of(name: str) -> str:
+    """The unit a field's name ends in (``"speed_kph"`` -> ``"km/h"``), or ``""``."""
+    return next((unit for suffix, unit in NAME_UNITS if name.endswith(suffix)), "")
+
+
+def _allowed(info) -> str:
+    """The range or choices of a field, e.g. ``"> 0, <= 250"`` or ``"one of linear, saturating"``."""
+    if get_origin(info.annotation) is Literal:
+        return "one of " + ", ".join(str(c) for c in get_args(info.annotation))
+    parts = [f"{sign} {getattr(m, key)}" for m in info.metadata for key, sign in _BOUNDS if hasattr(m, key)]
+    return ", ".join(parts)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, BaseModel):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.model_dump().items()) + " }"
+    return repr(value)
+
+
+def _field_comment(name: str, info, default) -> str:
+    words = [info.description or ""]
+    unit = unit_of(name)
+    if unit and f"[{unit}]" not in words[0]:
+        words.append(f"[{unit}]")
+    allowed = _allowed(info)
+    if allowed:
+        words.append(f"({allowed})")
+    if not isinstance(default, BaseModel):
+        words.append("unset by default" if default is None else f"default {_toml_value(default)}")
+    return "# " + " ".join(w for w in words if w)
+
+
+def _table_lines(model: BaseModel, default: BaseModel, path: str) -> list[str]:
+    """The TOML lines of one settings table (``default``: the same table with its defaults)."""
+    doc = (type(model).__doc__ or "").strip().splitlines()
+    lines = [f"\n[{path}]", f"# {doc[0]}" if doc else ""]
+    if isinstance(model, DriverPopulationConfig):
+        lines.append(
+            "# Each parameter: a truncated normal { mean, sd, low, high } (mean and sd before truncation)."
+        )
+    below = []
+    for name, info in type(model).model_fields.items():
+        value, base = getattr(model, name), getattr(default, name)
+        if isinstance(value, BaseModel) and not isinstance(value, Distribution):
+            below += _table_lines(value, base, f"{path}.{name}")
+            continue
+        comment = _field_comment(name, info, base)
+        if isinstance(value, Distribution):
+            comment += f" default {_toml_value(base)}"
+        unset = f"# {name} =  (unset)" if value is None else f"{name} = {_toml_value(value)}"
+        lines += [comment, unset]
+    return [line for line in lines if line] + below
+
+
+def settings_toml(settings: BaseModel | None = None) -> str:
+    """The whole settings tree as an annotated TOML file: every key, its unit, range and default.
+
+    Parameters
+    ----------
+    settings : pydantic.BaseModel, optional
+        A settings tree (default :class:`Settings` with its defaults); its values are written.
+
+    Returns
+    -------
+    str
+        TOML that :func:`load_config` reads back to the same settings.
+    """
+    settings = Settings() if settings is None else settings
+    lines = [
+        f"# {type(settings).__name__}: every setting, its unit, allowed range and default.",
+        "# Copy this file, keep the keys you change, and pass it with --config (unknown keys are refused).",
+    ]
+    default = type(settings)()
+    for name in type(settings).model_fields:
+        lines += _table_lines(getattr(settings, name), getattr(default, name), name)
+    return "\n".join(lines) + "\n"
+
+
+def flatten(data: dict, prefix: str = "") -> dict[str, object]:
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``: a nested settings dump by dotted key."""
+    out = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        out |= flatten(value, f"{name}.") if isinstance(value, dict) else {name: value}
+    return out
+
+
+def changed_settings(dumped: dict, skip: tuple[str, ...] = ()) -> list[tuple[str, object, object]]:
+    """(key, value, default) of every setting in ``dumped`` (a JSON dump) that is not its default."""
+    default = flatten(Settings().model_dump(mode="json"))
+    return [
+        (k, v, default.get(k)) for k, v in flatten(dumped).items() if k not in skip and default.get(k) != v
+    ]
+
+
+def settings_markdown() -> str:
+    """``docs/settings.md``: the annotated TOML of :func:`settings_toml` inside a short page."""
+    return (
+        "# Settings reference\n\n"
+        "<!-- Generated by `coopsteer settings --markdown > docs/settings.md`; do not edit by hand. -->\n\n"
+        "Every setting of the model, the assist, the driver population and the run, as the TOML file\n"
+        "`coopsteer settings` prints: each key with its meaning, unit, allowed range and default. Copy the\n"
+        "keys you change into a file and pass it with `--config my.toml`; every table is optional and an\n"
+        "unknown key or a value out of range is refused with a one-line message naming it. One field can\n"
+        'also be set from Python: `Settings().with_values({"estimator.window_s": 0.25})`. The real-time\n'
+        "rig has its own file (`coopsteer settings --rig`, `docs/realtime.md`).\n\n"
+        "```toml\n" + settings_toml() + "```\n"
+    )

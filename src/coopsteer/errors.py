@@ -18,15 +18,36 @@ class UserError(ValueError):
     """A mistake in what the user asked for or gave; its message names it and how to fix it."""
 
 
+def one_line(exc: BaseException) -> str:
+    """The message of a bad-input error as one line (an OSError names its file)."""
+    if isinstance(exc, OSError) and not isinstance(exc, UserError) and exc.filename is not None:
+        text = f"{exc.filename}: {exc.strerror or exc}"
+    else:
+        text = str(exc)
+    return " ".join(text.split())
+
+
 def reports_errors(func):
-    """Run a command; a :class:`UserError` or a missing file becomes one stderr line and exit 2."""
+    """Run a command; bad input becomes one stderr line ``coopsteer: ...`` and exit code 2.
+
+    Bad input is a :class:`UserError`, or an operating-system error about a named file (missing,
+    a folder, not permitted): a path the user gave. Anything else is a bug and keeps its traceback.
+    """
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except (UserError, FileNotFoundError) as exc:
-            print(f"coopsteer: {exc}", file=sys.stderr)
-            raise SystemExit(BAD_INPUT_EXIT) from None
+        except UserError as exc:
+            _exit(exc)
+        except OSError as exc:
+            if exc.filename is None:
+                raise
+            _exit(exc)
 
     return wrapper
+
+
+def _exit(exc: BaseException):
+    print(f"coopsteer: {one_line(exc)}", file=sys.stderr)
+    raise SystemExit(BAD_INPUT_EXIT) from None

@@ -22,7 +22,6 @@ from coopsteer.realtime.config import load_rig, with_updates
 from coopsteer.realtime.devices import DEVICES, make_device
 from coopsteer.realtime.devices.base import DeviceError
 from coopsteer.realtime.safety import INTERRUPTED
-from coopsteer.scenario.traffic import load_scenario
 
 wheel_app = typer.Typer(
     help="Force-feedback wheels: identify their dynamics for the hand-torque observer.", no_args_is_help=True
@@ -90,6 +89,7 @@ def drive(
 ) -> None:
     """Drive in real time: a person (or the virtual driver) at the wheel, the assist at 1 kHz."""
     from coopsteer.realtime.session import Session, SessionPlan, SessionStopped, build_outputs_if_available
+    from coopsteer.scenario.traffic import load_scenario
 
     if device not in DEVICES:
         raise DeviceError(f"unknown device '{device}'; use --device with one of {', '.join(DEVICES)}")

@@ -7,13 +7,12 @@ TOML file (``coopsteer drive --rig rig.toml``), every table optional, every key 
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Literal
 
 from pydantic import Field
 
-from coopsteer.config import ConfigError, Frozen, settings_from_dict
+from coopsteer.config import ConfigError, Frozen, read_toml, settings_from_dict
 
 #: Safe defaults per device: (largest motor torque [N*m], largest torque rate [N*m/s]).
 #: A consumer wheel's motor gives 2-3 N*m; a rig's servo more, so its limit is a setting.
@@ -169,10 +168,7 @@ def load_rig(path: str | Path | None) -> RigConfig:
         raise ConfigError(
             f"rig file {path} does not exist; pass the path to a rig .toml file (see docs/realtime.md)"
         )
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"rig file {path} is not valid TOML: {exc}") from None
+    data = read_toml(path, "rig file")
     try:
         return rig_from_dict(data)
     except ConfigError as exc:

@@ -113,7 +113,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         text = resources.files("coopsteer.scenario").joinpath(f"{name_or_path}.toml").read_text()
         source = f"bundled scenario {name_or_path}"
     elif text_path.is_file():
-        text = text_path.read_text()
+        try:
+            text = text_path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ScenarioError(f"{text_path} is not UTF-8 text; save the scenario as UTF-8 TOML") from None
         source = str(text_path)
     else:
         raise ScenarioError(

@@ -18,7 +18,15 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from coopsteer import __version__
 from coopsteer.config import ConfigError, Settings, check_seed
 from coopsteer.driver.population import Participant, sample
-from coopsteer.results import LOGS, MANIFEST, provenance, read_manifest, same_study, write_json_atomic
+from coopsteer.results import (
+    LOGS,
+    MANIFEST,
+    check_folder,
+    provenance,
+    read_manifest,
+    same_study,
+    write_json_atomic,
+)
 from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.run import Trial, TrialResult, run_trial
@@ -170,7 +178,7 @@ def run_study(
     such as ``tcp://host:8786``) on an existing dask.distributed cluster; either way each
     trial writes its own log atomically, so the result is the same as a serial run.
     """
-    out = Path(out)
+    out = check_folder(out)
     manifest = prepare_folder(out, plan)
     participants = plan.participants()
     specs = design(plan.scenario_names(), [p.id for p in participants], plan.seed)
@@ -212,3 +220,32 @@ def _run_distributed(plan, todo, participants, out, workers, scheduler, advance)
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def conduct_study(
+    out: str | Path, plan: StudyPlan, workers: int = 1, scheduler: str | None = None, progress: bool = True
+) -> dict:
+    """Run the study into ``out`` and write its outputs (``coopsteer study``); the summary and report path.
+
+    Parameters
+    ----------
+    out : str or Path
+        The study folder: new, or holding this same study (then only missing trials run).
+    plan : StudyPlan
+        Settings, scenarios, participants and seed.
+    workers : int
+        Local worker processes (1: this process).
+    scheduler : str, optional
+        Address of a dask.distributed scheduler to run the trials on.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        ``trials``, ``simulated``, ``skipped`` and ``report`` (the report's path).
+    """
+    from coopsteer.study.report import build_outputs
+
+    summary = run_study(out, plan, progress=progress, workers=workers, scheduler=scheduler)
+    return summary | {"report": build_outputs(out)}

@@ -132,7 +132,7 @@ def test_study_refuses_bad_counts(tmp_path):
     ],
 )
 def test_a_bad_seed_scenario_or_count_is_refused_before_anything_is_written(tmp_path, args, words):
-    out = tmp_path / "out"
+    out = tmp_path / ("out.parquet" if args[0] == "run" else "out")
     extra = ("--out", out) if args[0] in ("run", "study", "sweep") else ()
     assert_user_error(invoke(*args, *extra), *words)
     assert not out.exists()

@@ -1,0 +1,175 @@
+"""Scoring your own logs: read files (Parquet or CSV), fix their time base, score, warn.
+
+``coopsteer metrics LOG...`` is :func:`score_files`. The road comes from the options, else from
+the log's stored settings, else from the settings' defaults (:class:`coopsteer.config.RoadConfig`).
+A real rig's log often has jittered timestamps: ``resample_hz`` puts it on a uniform grid by
+linear interpolation (integer codes such as ``state`` take the previous sample) before scoring.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from coopsteer.config import RoadConfig
+from coopsteer.errors import UserError
+from coopsteer.sim.log import LogError, read_log
+
+from ._validate import MetricsError
+from .metrics import metrics
+from .sanity import sanity_warnings
+
+#: Time units a log's ``t`` may be given in, and their factor to seconds.
+TIME_UNITS = {"s": 1.0, "ms": 1e-3}
+#: Integer-coded columns: resampled by the previous sample, never interpolated.
+CODE_COLUMNS = ("state", "maneuver", "collision")
+
+
+@dataclass
+class Scored:
+    """The result of :func:`score_files`: one metrics row per good log, warnings and failures."""
+
+    table: pd.DataFrame
+    warnings: list[str] = field(default_factory=list)
+    failures: list[str] = field(default_factory=list)
+
+
+def read_own_log(path: str | Path) -> tuple[pd.DataFrame, dict]:
+    """A log file as a frame and its metadata; a folder, bad encoding or ``;`` separator handled.
+
+    Parameters
+    ----------
+    path : str or Path
+        A Parquet log or a CSV with the schema's column names (``,`` or ``;`` separated).
+
+    Returns
+    -------
+    tuple
+        The frame and the metadata dict (empty for CSV).
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise LogError(f"{path} is a folder; give the log files in it (e.g. {path}/*.parquet)")
+    if path.suffix.lower() == ".csv" and path.is_file():
+        try:
+            with path.open(encoding="utf-8") as f:
+                head = f.readline()
+        except UnicodeDecodeError:
+            raise LogError(f"{path} is not UTF-8 text; save the CSV as UTF-8") from None
+        if ";" in head and "," not in head:
+            try:
+                return pd.read_csv(path, sep=";"), {}
+            except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+                raise LogError(f"{path} is not a readable CSV log ({exc})") from None
+    return read_log(path)
+
+
+def resample(frame: pd.DataFrame, rate_hz: float) -> pd.DataFrame:
+    """The log on a uniform grid of ``rate_hz`` from its first to its last time (linear interpolation)."""
+    if not np.isfinite(rate_hz) or rate_hz <= 0:
+        raise MetricsError(f"--resample {rate_hz} must be a positive rate in Hz, e.g. 100")
+    t = frame["t"].to_numpy(dtype=float)
+    if t.size < 2 or not np.all(np.diff(t) > 0):
+        raise MetricsError("column 't' must be strictly increasing to resample; sort the log by 't'")
+    grid = np.arange(t[0], t[-1] + 0.5 / rate_hz, 1.0 / rate_hz)
+    grid = grid[grid <= t[-1]]
+    out = {"t": grid}
+    for name in frame.columns:
+        if name == "t" or not pd.api.types.is_numeric_dtype(frame[name]):
+            continue
+        values = frame[name].to_numpy(dtype=float)
+        if name in CODE_COLUMNS:
+            out[name] = values[np.searchsorted(t, grid, side="right") - 1]
+        else:
+            out[name] = np.interp(grid, t, values)
+    return pd.DataFrame(out)
+
+
+def _road(meta: dict, lane_width_m: float | None, traffic_side: str | None) -> tuple[float, str]:
+    stored = meta.get("settings", {}).get("road", {})
+    default = RoadConfig()
+    width = lane_width_m if lane_width_m is not None else stored.get("lane_width_m", default.lane_width_m)
+    side = traffic_side if traffic_side is not None else stored.get("traffic_side", default.traffic_side)
+    return width, side
+
+
+def score_file(
+    path: str | Path,
+    lane_width_m: float | None = None,
+    traffic_side: str | None = None,
+    resample_hz: float | None = None,
+    time_unit: str = "s",
+) -> tuple[pd.DataFrame, list[str]]:
+    """Metrics row (with a ``log`` column) and sanity warnings of one log file; see :func:`score_files`.
+
+    An error names the file.
+    """
+    try:
+        return _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit)
+    except UserError as exc:
+        if str(path) in str(exc):
+            raise
+        raise type(exc)(f"{path}: {exc}") from None
+
+
+def _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit):
+    frame, meta = read_own_log(path)
+    if "t" in frame.columns and time_unit != "s":
+        frame = frame.assign(t=pd.to_numeric(frame["t"], errors="coerce") * TIME_UNITS[time_unit])
+    if resample_hz is not None and "t" in frame.columns:
+        frame = resample(frame, resample_hz)
+    width, side = _road(meta, lane_width_m, traffic_side)
+    row = metrics(frame, lane_width_m=width, traffic_side=side)
+    row.insert(0, "log", str(path))
+    notes = [f"{path}: {w}" for w in sanity_warnings(frame, row.iloc[0], width)]
+    return row, notes
+
+
+def score_files(
+    paths: list[str | Path],
+    lane_width_m: float | None = None,
+    traffic_side: str | None = None,
+    resample_hz: float | None = None,
+    time_unit: str = "s",
+    keep_going: bool = False,
+) -> Scored:
+    """Score each log with the paper's metrics (one row per log).
+
+    Parameters
+    ----------
+    paths : list of str or Path
+        Parquet logs or CSVs in the log schema.
+    lane_width_m : float, optional
+        Lane width [m]; default: the log's stored settings, else the settings' default.
+    traffic_side : {"left", "right"}, optional
+        Side traffic keeps to; default as for ``lane_width_m``.
+    resample_hz : float, optional
+        Resample every log to this rate [Hz] first (for jittered timestamps).
+    time_unit : {"s", "ms"}
+        Unit of the logs' ``t`` column.
+    keep_going : bool
+        Score the good files and list the bad ones in ``failures`` instead of stopping at the first.
+
+    Returns
+    -------
+    Scored
+        The table, the sanity warnings and (with ``keep_going``) one line per bad file.
+    """
+    if time_unit not in TIME_UNITS:
+        raise MetricsError(f"time unit {time_unit!r} is not one of {', '.join(TIME_UNITS)}")
+    rows, result = [], Scored(pd.DataFrame())
+    for path in paths:
+        try:
+            row, notes = score_file(path, lane_width_m, traffic_side, resample_hz, time_unit)
+        except (UserError, FileNotFoundError) as exc:
+            if not keep_going:
+                raise
+            result.failures.append(f"{path}: {exc}")
+            continue
+        rows.append(row)
+        result.warnings += notes
+    result.table = pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
+    return result

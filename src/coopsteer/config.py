@@ -252,7 +252,18 @@ def _submodel(model, name: str):
 
 
 def describe_error(err: ValidationError) -> str:
-    """One line naming the first failing field, its value and the constraint."""
+    """Describe a pydantic validation error in one line: the first failing field, its value, the rule.
+
+    Parameters
+    ----------
+    err : pydantic.ValidationError
+        The error.
+
+    Returns
+    -------
+    str
+        E.g. ``setting 'sim.dt_s' = -1 is invalid: ... (allowed: gt 0, le 0.02)``.
+    """
     first = err.errors()[0]
     where = ".".join(str(p) for p in first["loc"]) or "settings"
     value = first.get("input")
@@ -269,14 +280,38 @@ def describe_error(err: ValidationError) -> str:
 
 
 def check_seed(seed) -> int:
-    """``seed`` if it is a whole number >= 0 (what NumPy's seed sequences take), else ConfigError."""
+    """Check a seed: a whole number >= 0, what NumPy's seed sequences take.
+
+    Parameters
+    ----------
+    seed : int
+        The seed to check.
+
+    Returns
+    -------
+    int
+        The seed; :class:`ConfigError` if it is not a whole number 0 or more.
+    """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigError(f"seed {seed!r} is invalid: use a whole number 0 or more")
     return int(seed)
 
 
 def settings_from_dict(data: dict, model: type[BaseModel] = Settings):
-    """Validate a nested dict into a settings model, raising :class:`ConfigError` on failure."""
+    """Validate a nested dict into a settings model.
+
+    Parameters
+    ----------
+    data : dict
+        Tables and values, as read from TOML.
+    model : type of pydantic.BaseModel
+        The settings tree to validate into (default :class:`Settings`).
+
+    Returns
+    -------
+    pydantic.BaseModel
+        The validated tree; :class:`ConfigError` (one line, see :func:`describe_error`) otherwise.
+    """
     try:
         return model.model_validate(data)
     except ValidationError as err:
@@ -284,8 +319,20 @@ def settings_from_dict(data: dict, model: type[BaseModel] = Settings):
 
 
 def read_toml(path: str | Path, what: str = "settings file") -> dict:
-    """The table of a TOML file; :class:`ConfigError` naming the file if it is missing, a folder,
-    not UTF-8 or not valid TOML."""
+    """Read the table of a TOML file, refusing a missing file, a folder, non-UTF-8 or invalid TOML.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    what : str
+        What the file is, for the message (``"settings file"``, ``"rig file"``).
+
+    Returns
+    -------
+    dict
+        The parsed table; :class:`ConfigError` naming the file otherwise.
+    """
     path = Path(path)
     if path.is_dir():
         raise ConfigError(f"{what} {path} is a folder; pass the path to a .toml file")
@@ -300,7 +347,18 @@ def read_toml(path: str | Path, what: str = "settings file") -> dict:
 
 
 def load_config(path: str | Path) -> Settings:
-    """Read a TOML settings file; every table is optional, every key is checked."""
+    """Read a TOML settings file; every table is optional, every key is checked.
+
+    Parameters
+    ----------
+    path : str or Path
+        The settings file.
+
+    Returns
+    -------
+    Settings
+        The validated settings; :class:`ConfigError` names a bad file, key or value.
+    """
     return settings_from_dict(read_toml(path))
 
 
@@ -329,7 +387,18 @@ _BOUNDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
 
 
 def unit_of(name: str) -> str:
-    """The unit a field's name ends in (``"speed_kph"`` -> ``"km/h"``), or ``""``."""
+    """Read the unit a field's name ends in (``"speed_kph"`` -> ``"km/h"``).
+
+    Parameters
+    ----------
+    name : str
+        A field name.
+
+    Returns
+    -------
+    str
+        The unit, or ``""`` if the name carries none.
+    """
     return next((unit for suffix, unit in NAME_UNITS if name.endswith(suffix)), "")
 
 
@@ -411,7 +480,20 @@ def settings_toml(settings: BaseModel | None = None) -> str:
 
 
 def flatten(data: dict, prefix: str = "") -> dict[str, object]:
-    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``: a nested settings dump by dotted key."""
+    """Flatten a nested settings dump by dotted key: ``{"a": {"b": 1}}`` -> ``{"a.b": 1}``.
+
+    Parameters
+    ----------
+    data : dict
+        A nested dict (a settings dump).
+    prefix : str
+        Prepended to every key.
+
+    Returns
+    -------
+    dict
+        The leaves by dotted key.
+    """
     out = {}
     for key, value in data.items():
         name = f"{prefix}{key}"
@@ -420,7 +502,20 @@ def flatten(data: dict, prefix: str = "") -> dict[str, object]:
 
 
 def changed_settings(dumped: dict, skip: tuple[str, ...] = ()) -> list[tuple[str, object, object]]:
-    """(key, value, default) of every setting in ``dumped`` (a JSON dump) that is not its default."""
+    """List the settings in a JSON dump that differ from their defaults.
+
+    Parameters
+    ----------
+    dumped : dict
+        ``Settings.model_dump(mode="json")``, e.g. a manifest's ``settings``.
+    skip : tuple of str
+        Dotted keys to leave out (``"assist.condition"`` for a study, which runs them all).
+
+    Returns
+    -------
+    list of tuple
+        ``(key, value, default)`` per changed setting, in the tree's order.
+    """
     default = flatten(Settings().model_dump(mode="json"))
     return [
         (k, v, default.get(k)) for k, v in flatten(dumped).items() if k not in skip and default.get(k) != v
@@ -428,7 +523,13 @@ def changed_settings(dumped: dict, skip: tuple[str, ...] = ()) -> list[tuple[str
 
 
 def settings_markdown() -> str:
-    """``docs/settings.md``: the annotated TOML of :func:`settings_toml` inside a short page."""
+    """Write ``docs/settings.md``: the annotated TOML of :func:`settings_toml` inside a short page.
+
+    Returns
+    -------
+    str
+        The Markdown page.
+    """
     return (
         "# Settings reference\n\n"
         "<!-- Generated by `coopsteer settings --markdown > docs/settings.md`; do not edit by hand. -->\n\n"

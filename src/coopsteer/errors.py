@@ -19,7 +19,18 @@ class UserError(ValueError):
 
 
 def one_line(exc: BaseException) -> str:
-    """The message of a bad-input error as one line (an OSError names its file)."""
+    """Format a bad-input error as one line (an OSError names its file).
+
+    Parameters
+    ----------
+    exc : BaseException
+        The error.
+
+    Returns
+    -------
+    str
+        Its message with every run of whitespace, newlines included, as one space.
+    """
     if isinstance(exc, OSError) and not isinstance(exc, UserError) and exc.filename is not None:
         text = f"{exc.filename}: {exc.strerror or exc}"
     else:
@@ -28,10 +39,20 @@ def one_line(exc: BaseException) -> str:
 
 
 def reports_errors(func):
-    """Run a command; bad input becomes one stderr line ``coopsteer: ...`` and exit code 2.
+    """Wrap a command so that bad input becomes one stderr line ``coopsteer: ...`` and exit code 2.
 
     Bad input is a :class:`UserError`, or an operating-system error about a named file (missing,
     a folder, not permitted): a path the user gave. Anything else is a bug and keeps its traceback.
+
+    Parameters
+    ----------
+    func : callable
+        The command.
+
+    Returns
+    -------
+    callable
+        The wrapped command.
     """
 
     @functools.wraps(func)

@@ -54,9 +54,19 @@ def _nearest_existing(path: Path) -> Path:
 
 
 def check_folder(out: str | Path, option: str = "--out") -> Path:
-    """``out`` as a Path if it is, or can be created as, a writable folder; else :class:`OutputError`.
+    """Check that ``out`` is, or can be created as, a writable folder; nothing is created.
 
-    Nothing is created. Parameters: ``out`` the folder, ``option`` the name the message uses.
+    Parameters
+    ----------
+    out : str or Path
+        The output folder.
+    option : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    Path
+        ``out``; :class:`OutputError` if it is a file or cannot be written.
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -70,9 +80,21 @@ def check_folder(out: str | Path, option: str = "--out") -> Path:
 
 
 def check_file(path: str | Path, suffixes: tuple[str, ...], option: str = "--out") -> Path:
-    """``path`` as a Path if a file with one of ``suffixes`` can be written there; else OutputError.
+    """Check that a file with one of ``suffixes`` can be written at ``path``; nothing is written.
 
-    The folder must exist and be writable, and ``path`` must not be a folder. Nothing is written.
+    Parameters
+    ----------
+    path : str or Path
+        The output file; its folder must exist and be writable, and it must not be a folder.
+    suffixes : tuple of str
+        The allowed suffixes (lower case, with the dot).
+    option : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    Path
+        ``path``; :class:`OutputError` otherwise.
     """
     path = Path(path)
     if path.is_dir():
@@ -90,7 +112,20 @@ def check_file(path: str | Path, suffixes: tuple[str, ...], option: str = "--out
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    data : bytes
+        Its content.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -105,12 +140,38 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`write_bytes_atomic`)."""
+    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`write_bytes_atomic`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    text : str
+        Its content.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def write_json_atomic(path: str | Path, data: dict) -> Path:
-    """Write ``data`` as indented JSON to ``path`` atomically."""
+    """Write ``data`` as indented JSON to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    data : dict
+        JSON-able content (other values are written as their ``str``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     return write_text_atomic(path, json.dumps(data, indent=1, default=str))
 
 
@@ -121,10 +182,20 @@ def _umask() -> int:
 
 
 def read_manifest(folder: str | Path) -> dict | None:
-    """The manifest of a study or session folder, or None if it has none.
+    """Read the manifest of a study or session folder.
 
     A folder that is a file or cannot be written is refused (:class:`OutputError`), and an
     unreadable manifest too, so a command stops before any work.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The study or session folder.
+
+    Returns
+    -------
+    dict or None
+        The manifest, or None if the folder has none (or does not exist yet).
     """
     folder = check_folder(folder)
     path = folder / MANIFEST
@@ -137,7 +208,18 @@ def read_manifest(folder: str | Path) -> dict | None:
 
 
 def same_study(old: dict, new: dict) -> bool:
-    """Whether two manifests describe the same study (they may differ in :data:`RUN_KEYS`)."""
+    """Tell whether two manifests describe the same study (they may differ in :data:`RUN_KEYS`).
+
+    Parameters
+    ----------
+    old, new : dict
+        The manifests.
+
+    Returns
+    -------
+    bool
+        True if every key but the run's own ones is equal.
+    """
 
     def comparable(m: dict) -> dict:
         return {k: v for k, v in m.items() if k not in RUN_KEYS}
@@ -146,7 +228,18 @@ def same_study(old: dict, new: dict) -> bool:
 
 
 def git_commit(path: Path | None = None) -> str | None:
-    """The git commit of the checkout holding coopsteer's source (``+dirty`` if edited), or None."""
+    """Find the git commit of the checkout holding coopsteer's source (``+dirty`` if edited).
+
+    Parameters
+    ----------
+    path : Path, optional
+        A folder inside the checkout (default: the package's own).
+
+    Returns
+    -------
+    str or None
+        The commit, or None outside a git checkout (an installed package).
+    """
     path = path or Path(__file__).resolve().parent
     try:
         run = subprocess.run(
@@ -168,7 +261,14 @@ def _version(name: str) -> str | None:
 
 
 def provenance() -> dict:
-    """Where and with what a result was made: version, git commit, date (UTC), host, Python, libraries."""
+    """Record where and with what a result was made.
+
+    Returns
+    -------
+    dict
+        ``coopsteer`` (version), ``git_commit``, ``date_utc``, ``host``, ``platform``, ``python`` and
+        ``libraries`` (name -> version).
+    """
     from coopsteer import __version__
 
     return {

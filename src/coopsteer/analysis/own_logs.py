@@ -68,7 +68,22 @@ def read_own_log(path: str | Path) -> tuple[pd.DataFrame, dict]:
 
 
 def resample(frame: pd.DataFrame, rate_hz: float) -> pd.DataFrame:
-    """The log on a uniform grid of ``rate_hz`` from its first to its last time (linear interpolation)."""
+    """Resample a log onto a uniform grid of ``rate_hz`` from its first to its last time.
+
+    Columns are interpolated linearly; integer codes (:data:`CODE_COLUMNS`) take the previous sample.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The log, ``t`` [s] strictly increasing.
+    rate_hz : float
+        The new sample rate [Hz].
+
+    Returns
+    -------
+    pandas.DataFrame
+        The resampled numeric columns.
+    """
     if not np.isfinite(rate_hz) or rate_hz <= 0:
         raise MetricsError(f"--resample {rate_hz} must be a positive rate in Hz, e.g. 100")
     t = frame["t"].to_numpy(dtype=float)
@@ -103,9 +118,27 @@ def score_file(
     resample_hz: float | None = None,
     time_unit: str = "s",
 ) -> tuple[pd.DataFrame, list[str]]:
-    """Metrics row (with a ``log`` column) and sanity warnings of one log file; see :func:`score_files`.
+    """Score one log file: its metrics row (with a ``log`` column) and its sanity warnings.
 
-    An error names the file.
+    Parameters
+    ----------
+    path : str or Path
+        A Parquet log or a CSV in the log schema.
+    lane_width_m : float, optional
+        Lane width [m], as for :func:`score_files`.
+    traffic_side : {"left", "right"}, optional
+        Side traffic keeps to, as for :func:`score_files`.
+    resample_hz : float, optional
+        Resample to this rate [Hz] first.
+    time_unit : {"s", "ms"}
+        Unit of the log's ``t``.
+
+    Returns
+    -------
+    row : pandas.DataFrame
+        One row of :func:`~coopsteer.analysis.metrics.metrics` with the file's name first.
+    warnings : list of str
+        Sanity warnings, each starting with the file's name. An error names the file too.
     """
     try:
         return _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit)

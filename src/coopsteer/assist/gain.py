@@ -37,8 +37,23 @@ def gain_value(w_das, state, k0, a, b, literal):
 def gain(w_das, state, K0=0.5, a=10.0, b=0.4, form="smooth"):
     """Assist gain of Eq. 12 for scalars or arrays of ``w_das`` [N*m^2/s] and ``state`` (1-4).
 
-    ``form`` is ``"smooth"`` (default, see the module docstring) or ``"paper-literal"``.
-    Returns a float for scalar input, else an array of the broadcast shape.
+    Parameters
+    ----------
+    w_das : float or array_like
+        Pseudo-work of the assist torque [N*m^2/s] (Eq. 8).
+    state : int or array_like
+        Cooperative status 1-4 (Table 1); the gain is tuned in State II only.
+    K0 : float
+        The gain outside State II [N*m/m].
+    a, b : float
+        Slope [s/(N*m^2)] and offset of the sigmoid.
+    form : {"smooth", "paper-literal"}
+        The reading of Eq. 12 (see the module docstring).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        K [N*m/m]: a float for scalar input, else an array of the broadcast shape.
     """
     if form not in GAIN_FORMS:
         raise ValueError(f"form = {form!r} is not a gain form; use one of {sorted(GAIN_FORMS)}")

@@ -164,17 +164,24 @@ def estimate_status(time_s, tau_c, tau_das, ydot, window_s=0.5, gamma1_sq=0.2, g
 
     Parameters
     ----------
-    time_s : array, uniformly spaced and strictly increasing [s]
-    tau_c, tau_das : arrays, contact and assist torque [N*m]
-    ydot : array, lateral velocity of the vehicle [m/s]
-    window_s : float, Delta T of Eqs. 6-8 [s]; must be at least one sample step
-    gamma1_sq, gamma2_sq : float, the thresholds of Eqs. 9-10 [N*m^2/s]
-    tau_msl : array, optional, muscle torque [N*m] (simulation only): adds ``w_msl`` and the
-        III-a / III-b split (``iii_cooperative``: True where state III and ``w_msl >= 0``).
+    time_s : array_like
+        Sample times, uniformly spaced and strictly increasing [s].
+    tau_c, tau_das : array_like
+        Contact and assist torque [N*m].
+    ydot : array_like
+        Lateral velocity of the vehicle [m/s].
+    window_s : float
+        Delta T of Eqs. 6-8 [s]; must be at least one sample step.
+    gamma1_sq, gamma2_sq : float
+        The thresholds of Eqs. 9-10 [N*m^2/s].
+    tau_msl : array_like, optional
+        Muscle torque [N*m] (simulation only): adds ``w_msl`` and the III-a / III-b split
+        (``iii_cooperative``: True where state III and ``w_msl >= 0``).
 
     Returns
     -------
     StatusEstimate
+        Pseudo-works ``w_c``, ``w_das`` [N*m^2/s] and the state per sample (``.to_pandas()``).
     """
     t = _checked("time_s", time_s, None)
     n = t.shape[0]

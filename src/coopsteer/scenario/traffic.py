@@ -107,7 +107,18 @@ class Scenario(BaseModel):
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """A bundled scenario by name (``"A"``, ``"B"``) or a scenario file by path."""
+    """Read a bundled scenario by name (``"A"``, ``"B"``) or a scenario file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"A"``, ``"B"`` or the path to a scenario TOML file (``docs/scenarios.md``).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario; :class:`ScenarioError` names a bad file or field.
+    """
     text_path = Path(name_or_path)
     if str(name_or_path) in BUNDLED:
         text = resources.files("coopsteer.scenario").joinpath(f"{name_or_path}.toml").read_text()

@@ -27,7 +27,13 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif
 
 
 def status_axis(ax) -> None:
-    """Label a cooperative-status axis I-IV (Table 1), I at the top as in Figs. 5-6."""
+    """Label a cooperative-status axis I-IV (Table 1), I at the top as in Figs. 5-6.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axis whose y values are the status codes 1-4.
+    """
     ax.set_yticks([int(s) for s in Status], [s.roman for s in Status])
     ax.set_ylim(len(Status) + 0.5, 0.5)
 

@@ -40,6 +40,15 @@ def check_scenario(settings: Settings, scenario: Scenario, source: str) -> None:
 
     Its name must be usable in file names and tables, and a road of one lane cannot hold a
     scenario whose slower vehicles ahead in the travel lane must be overtaken.
+
+    Parameters
+    ----------
+    settings : Settings
+        The study's settings (road and speed).
+    scenario : Scenario
+        The scenario.
+    source : str
+        What the user gave (a name or a path), for the message.
     """
     if not _SAFE_NAME.match(scenario.name):
         raise ConfigError(
@@ -101,7 +110,20 @@ class StudyPlan:
 
 
 def prepare_folder(out: Path, plan: StudyPlan) -> dict:
-    """Create ``out`` or check that it holds this same study; return the manifest."""
+    """Check that ``out`` is new or holds this same study, and make its ``logs/``.
+
+    Parameters
+    ----------
+    out : Path
+        The study folder.
+    plan : StudyPlan
+        The study.
+
+    Returns
+    -------
+    dict
+        The study's manifest; :class:`ConfigError` if ``out`` holds another study.
+    """
     old = read_manifest(out)
     manifest = plan.manifest()
     if old is not None and not same_study(old, manifest):
@@ -156,7 +178,24 @@ def _done(path: Path) -> bool:
 
 
 def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], out: Path) -> Path:
-    """Simulate one trial of the design and write its log atomically."""
+    """Simulate one trial of the design and write its log atomically.
+
+    Parameters
+    ----------
+    plan : StudyPlan
+        The study.
+    spec : TrialSpec
+        The trial.
+    participants : list of Participant
+        The study's sampled participants.
+    out : Path
+        The study folder.
+
+    Returns
+    -------
+    Path
+        The log written.
+    """
     scenario = load_scenario(plan.scenarios[plan.scenario_names().index(spec.scenario)])
     trial = Trial(
         plan.settings.with_condition(spec.condition),
@@ -172,11 +211,29 @@ def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], 
 def run_study(
     out: str | Path, plan: StudyPlan, progress: bool = True, workers: int = 1, scheduler: str | None = None
 ) -> dict:
-    """Run every trial not yet in ``out``; write the manifest; return a summary.
+    """Run every trial not yet in ``out`` and write the manifest.
 
     ``workers > 1`` runs trials in that many local processes, and ``scheduler`` (an address
     such as ``tcp://host:8786``) on an existing dask.distributed cluster; either way each
     trial writes its own log atomically, so the result is the same as a serial run.
+
+    Parameters
+    ----------
+    out : str or Path
+        The study folder (new, or holding this study).
+    plan : StudyPlan
+        The study.
+    progress : bool
+        Show a progress bar.
+    workers : int
+        Local worker processes.
+    scheduler : str, optional
+        Address of a dask.distributed scheduler.
+
+    Returns
+    -------
+    dict
+        ``trials``, ``simulated`` (now) and ``skipped`` (already done).
     """
     out = check_folder(out)
     manifest = prepare_folder(out, plan)

@@ -75,7 +75,32 @@ def run_sweep(
     seed: int,
     workers: int = 1,
 ) -> pd.DataFrame:
-    """One study per value; returns (and writes) the combined table."""
+    """Run one study per value of a setting and combine their Table 2 rows (``coopsteer sweep``).
+
+    Parameters
+    ----------
+    out : str or Path
+        The sweep folder: one study folder per value, ``sweep.csv`` and the figures.
+    base : Settings
+        The settings every value is set into.
+    key : str
+        The dotted setting (``"estimator.window_s"``; ``"driver.<name>"`` sets its mean).
+    values : list
+        Its values.
+    scenarios : tuple of str
+        Scenario names or files.
+    participants : int
+        Participants per scenario.
+    seed : int
+        The one seed of every study.
+    workers : int
+        Local worker processes.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Every Table 2 row of every study, with the value in column ``key`` (also in ``sweep.csv``).
+    """
     out = Path(out)
     plans = [(v, StudyPlan(base.with_values({key: v}), scenarios, participants, seed)) for v in values]
     rows = []
@@ -93,7 +118,17 @@ def run_sweep(
 
 
 def plot_sweep(table: pd.DataFrame, key: str, out: Path) -> None:
-    """One figure per paper metric: mean +- SD against the swept value, a line per condition."""
+    """Draw one figure per paper metric: mean +- SD against the swept value, a line per condition.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The sweep's table (Table 2 rows with a column ``key``).
+    key : str
+        The swept setting.
+    out : Path
+        The folder the ``sweep_<metric>.png`` files go to.
+    """
     numeric = pd.api.types.is_numeric_dtype(table[key])
     for metric in PAPER_METRICS:
         rows = table[table["metric"] == metric]

@@ -37,9 +37,23 @@ def gain_value(w_das, state, k0, a, b, literal):
 def gain(w_das, state, K0=None, a=None, b=None, form=None):
     """Assist gain of Eq. 12 for scalars or arrays of ``w_das`` [N*m^2/s] and ``state`` (1-4).
 
-    ``K0`` [N*m/m], ``a``, ``b`` and ``form`` (``"smooth"``, see the module docstring, or
-    ``"paper-literal"``) default to the settings' ``assist`` values. Returns a float for scalar
-    input, else an array of the broadcast shape.
+    Parameters
+    ----------
+    w_das : float or array_like
+        Pseudo-work of the assist torque [N*m^2/s] (Eq. 8).
+    state : int or array_like
+        Cooperative status 1-4 (Table 1); the gain is tuned in State II only.
+    K0 : float, optional
+        The gain outside State II [N*m/m]; default: the settings' ``assist.k0_nm_per_m``.
+    a, b : float, optional
+        Slope [s/(N*m^2)] and offset of the sigmoid; default: the settings' ``assist.a``, ``b``.
+    form : {"smooth", "paper-literal"}, optional
+        The reading of Eq. 12 (see the module docstring); default: ``assist.gain_form``.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        K [N*m/m]: a float for scalar input, else an array of the broadcast shape.
     """
     from coopsteer.config import AssistConfig
 

@@ -223,19 +223,24 @@ def estimate_status(
 
     Parameters
     ----------
-    time_s : array, uniformly spaced and strictly increasing [s]
-    tau_c, tau_das : arrays, contact and assist torque [N*m]
-    ydot : array, lateral velocity of the vehicle [m/s]
-    window_s : float, optional, Delta T of Eqs. 6-8 [s]; at least one sample step. Default: the
-        settings' ``estimator.window_s``.
-    gamma1_sq, gamma2_sq : float, optional, the thresholds of Eqs. 9-10 [N*m^2/s]; default: the
-        settings' ``estimator.gamma1_sq`` and ``gamma2_sq``.
-    tau_msl : array, optional, muscle torque [N*m] (simulation only): adds ``w_msl`` and the
-        III-a / III-b split (``iii_cooperative``: True where state III and ``w_msl >= 0``).
+    time_s : array_like
+        Sample times, uniformly spaced and strictly increasing [s].
+    tau_c, tau_das : array_like
+        Contact and assist torque [N*m].
+    ydot : array_like
+        Lateral velocity of the vehicle [m/s].
+    window_s : float, optional
+        Delta T of Eqs. 6-8 [s]; at least one sample step. Default: ``estimator.window_s``.
+    gamma1_sq, gamma2_sq : float, optional
+        The thresholds of Eqs. 9-10 [N*m^2/s]; default: ``estimator.gamma1_sq``, ``gamma2_sq``.
+    tau_msl : array_like, optional
+        Muscle torque [N*m] (simulation only): adds ``w_msl`` and the III-a / III-b split
+        (``iii_cooperative``: True where state III and ``w_msl >= 0``).
 
     Returns
     -------
     StatusEstimate
+        Pseudo-works ``w_c``, ``w_das`` [N*m^2/s] and the state per sample (``.to_pandas()``).
     """
     from coopsteer.config import EstimatorConfig
 

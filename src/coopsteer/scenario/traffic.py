@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from coopsteer._jit import jit
-from coopsteer.config import ConfigError, _describe
+from coopsteer.config import ConfigError, describe_error
 from coopsteer.records import record_dtype
 
 #: One other vehicle as the compiled step sees it (SI units).
@@ -152,13 +152,27 @@ class Scenario(BaseModel):
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """A bundled scenario by name (``"A"``, ``"B"``) or a scenario file by path."""
+    """Read a bundled scenario by name (``"A"``, ``"B"``) or a scenario file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"A"``, ``"B"`` or the path to a scenario TOML file (``docs/scenarios.md``).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario; :class:`ScenarioError` names a bad file or field.
+    """
     text_path = Path(name_or_path)
     if str(name_or_path) in BUNDLED:
         text = resources.files("coopsteer.scenario").joinpath(f"{name_or_path}.toml").read_text()
         source = f"bundled scenario {name_or_path}"
     elif text_path.is_file():
-        text = text_path.read_text()
+        try:
+            text = text_path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ScenarioError(f"{text_path} is not UTF-8 text; save the scenario as UTF-8 TOML") from None
         source = str(text_path)
     else:
         raise ScenarioError(
@@ -172,7 +186,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as err:
-        raise ScenarioError(f"{source}: {_describe(err)}") from None
+        raise ScenarioError(f"{source}: {describe_error(err)}") from None
 
 
 @jit

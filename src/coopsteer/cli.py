@@ -195,6 +195,16 @@ def calibrate(
     typer.echo(f"loss {value:.2f}; gain-tuned lane changes followed by the target switch: {followed:.1%}")
 
 
+@app.command()
+@reports_errors
+def claims(folder: Annotated[Path, typer.Argument(help="a study folder (coopsteer study --out DIR)")]):
+    """Check the paper's stated Scenario A findings on a study folder; write DIR/claims.csv."""
+    from coopsteer.study.claims import check_claims, claims_text
+
+    typer.echo(claims_text(check_claims(folder)))
+    typer.echo(f"-> {(folder / 'claims.csv').resolve()}")
+
+
 def _register_realtime() -> None:
     try:
         from coopsteer.realtime.commands import drive, wheel_app

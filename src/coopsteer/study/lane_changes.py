@@ -1,0 +1,119 @@
+"""One row per lane change of a study: what the driver did and what the assist did with it.
+
+:func:`lane_change_table` reads a study folder's logs and, for every lane change the study's
+segmentation finds (``coopsteer.analysis.segment``), records
+
+* ``peak_lateral_speed`` [m/s]: the largest lateral CG speed in the region, the driver's
+  briskness in that lane change;
+* ``followed``: whether the assist's target lane was the lane left at the region's start and
+  the lane entered at its end (the definition of the ``target_followed`` metric);
+* ``switch_s`` [s]: time of the assist's target switch into the entered lane relative to the
+  CG's marker crossing (negative = before it; NaN when the target did not switch in the region);
+* ``states``: the cooperative-status sequence (Table 1) from the region's start to
+  ``STATUS_TAIL_S`` after its end, runs shorter than ``MIN_RUN_S`` dropped and repeats merged,
+  written with the paper's names, e.g. ``"I-II-IV-III-I"``.
+
+Claims (:mod:`coopsteer.study.claims`) and robustness (:mod:`coopsteer.study.robustness`) read it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from coopsteer.analysis import segment
+from coopsteer.analysis._validate import lane_geometry
+from coopsteer.analysis.metrics import target_lane
+from coopsteer.codes import Status
+from coopsteer.sim.log import read_parquet
+
+#: Status runs shorter than this are dropped from a sequence (a one-sample flicker is not a state) [s].
+MIN_RUN_S = 0.1
+#: The status sequence runs this long past the end of the lane-change region [s] (the return to I).
+STATUS_TAIL_S = 2.0
+
+LANE_CHANGE_COLUMNS = [
+    "scenario",
+    "participant",
+    "condition",
+    "index",
+    "to_lane",
+    "t_cross",
+    "duration_s",
+    "peak_lateral_speed",
+    "followed",
+    "switch_s",
+    "states",
+]
+
+
+def status_sequence(state: np.ndarray, dt: float, min_run_s: float = MIN_RUN_S) -> str:
+    """The sequence of cooperative statuses in ``state`` (1-4), short runs dropped, as ``"I-II-I"``."""
+    state = np.asarray(state)
+    if state.size == 0:
+        return ""
+    edges = np.flatnonzero(np.diff(state) != 0) + 1
+    starts = np.concatenate(([0], edges))
+    stops = np.concatenate((edges, [state.size]))
+    kept = [int(state[a]) for a, b in zip(starts, stops, strict=True) if (b - a) * dt >= min_run_s]
+    merged = [s for i, s in enumerate(kept) if i == 0 or s != kept[i - 1]]
+    return "-".join(Status(s).roman for s in merged)
+
+
+def _switch_time(target: np.ndarray, t: np.ndarray, a: int, b: int, entered: int, t_cross: float) -> float:
+    """First switch of the target lane into ``entered`` in samples [a, b), relative to t_cross [s]."""
+    inside = np.flatnonzero(target[a + 1 : b] != target[a : b - 1]) + a + 1
+    into = inside[target[inside] == entered]
+    return float(t[into[0]] - t_cross) if into.size else float("nan")
+
+
+def trial_lane_changes(frame: pd.DataFrame, road: dict) -> list[dict]:
+    """The lane-change rows (without the trial's scenario/participant/condition) of one trial log."""
+    width, side = road.get("lane_width_m", 3.0), road.get("traffic_side", "left")
+    geom = lane_geometry(width, side)
+    seg = segment(frame, lane_width_m=width, traffic_side=side)
+    t = frame["t"].to_numpy()
+    dt = float(np.median(np.diff(t)))
+    ydot = frame["ydot"].to_numpy() if "ydot" in frame else np.gradient(frame["y"].to_numpy(), dt)
+    y_d = frame["y_d"].to_numpy() if "y_d" in frame else None
+    has_target = y_d is not None and np.isfinite(y_d).all()
+    target = target_lane(y_d, geom) if has_target else None
+    state = frame["state"].to_numpy() if "state" in frame else None
+    tail = int(round(STATUS_TAIL_S / dt))
+    rows = []
+    for k, lc in enumerate(seg.lane_changes):
+        a, b = lc.i_start, lc.i_stop
+        entered = 0 if lc.to_lane == "travel" else 1
+        row = {
+            "index": k,
+            "to_lane": lc.to_lane,
+            "t_cross": lc.t_cross,
+            "duration_s": lc.duration_s,
+            "peak_lateral_speed": float(np.max(np.abs(ydot[a:b]))),
+            "followed": np.nan,
+            "switch_s": np.nan,
+            "states": status_sequence(state[a : b + tail], dt) if state is not None else "",
+        }
+        if target is not None:
+            row["followed"] = float(target[a] == 1 - entered and target[b - 1] == entered)
+            row["switch_s"] = _switch_time(target, t, a, b, entered, lc.t_cross)
+        rows.append(row)
+    return rows
+
+
+def lane_change_table(folder: str | Path, per_trial: pd.DataFrame) -> pd.DataFrame:
+    """One row per lane change of the trials in ``per_trial`` (its ``log`` column names each log).
+
+    ``per_trial`` is the study's ``metrics.csv`` (or :func:`coopsteer.study.report.score_logs`);
+    its ``log`` paths are relative to ``folder``. Columns :data:`LANE_CHANGE_COLUMNS`.
+    """
+    folder = Path(folder)
+    rows = []
+    for trial in per_trial.itertuples(index=False):
+        frame, meta = read_parquet(folder / trial.log)
+        road = meta.get("settings", {}).get("road", {})
+        keys = {"scenario": trial.scenario, "participant": trial.participant, "condition": trial.condition}
+        rows += [keys | row for row in trial_lane_changes(frame, road)]
+    return pd.DataFrame(rows, columns=LANE_CHANGE_COLUMNS)

@@ -1,0 +1,147 @@
+"""Claims as code: each rule on small synthetic study folders where a claim is built to hold or fail."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from coopsteer.cli import app
+from coopsteer.config import CONDITIONS
+from coopsteer.sim.log import write_parquet
+from coopsteer.study.claims import CLAIMS, check_claims, five_person_draws, reaches
+from coopsteer.study.lane_changes import status_sequence
+from tests.analysis.analysis_synth import lane_change_log
+
+CHANGES = ((10.0, 5.0, -3.0), (25.0, 5.0, 3.0))  # to the overtaking lane and back; crossings at 12.5, 27.5 s
+GOOD = ((0.0, 1), (0.5, 2), (2.5, 4), (3.2, 3), (4.0, 1))  # (time from the start, state): I-II-IV-III-I
+COUNTER = ((0.0, 2), (1.5, 1), (2.5, 3), (3.2, 4), (4.0, 1))  # II-I-III-IV-I
+PAPER_LIKE = {
+    "rms_e": (0.345, 0.216, 0.114),
+    "rms_tau_c": (0.56, 0.55, 0.52),
+    "max_abs_tau_c": (1.4, 1.5, 1.5),
+}
+BASE = {"srr": (1.0, 0.9, 0.95), "max_abs_theta": (10.4, 11.3, 12.1), "tau_das_peak_rate": (0.0, 3.0, 8.0)}
+CLAIM = {c.key: c for c in CLAIMS}
+
+
+def _log(states, switch_after_cross_s: float | None) -> pd.DataFrame:
+    frame = lane_change_log(changes=CHANGES)
+    t = frame["t"].to_numpy()
+    state = np.ones(t.size, dtype=np.int8)
+    y_d = np.zeros(t.size)
+    for t0, T, dy in CHANGES:
+        for start, value in states:
+            state[t >= t0 + start] = value
+        if switch_after_cross_s is not None:
+            y_d[t >= t0 + T / 2 + switch_after_cross_s] = -3.0 if dy < 0 else 0.0
+        elif dy > 0:
+            y_d[:] = 0.0
+    frame["state"] = state
+    frame["y_d"] = y_d
+    frame["tau_das"] = 0.0
+    return frame
+
+
+def make_study(folder, metrics: dict, states=GOOD, switch=None, n=6, seed=3):
+    """A study folder: manifest, metrics.csv with ``metrics`` per condition plus noise, one log per trial."""
+    switch = switch or {"gain_tuned": -1.0, "tlc": -1.0}
+    rng = np.random.default_rng(seed)
+    (folder / "logs").mkdir(parents=True)
+    (folder / "manifest.json").write_text(json.dumps({"seed": seed, "settings": {"road": {}}}))
+    rows = []
+    for i in range(n):
+        person = f"P{i + 1:02d}"
+        level = rng.normal(1.0, 0.15)
+        for c, cond in enumerate(CONDITIONS):
+            log = f"logs/A-{person}-{cond}.parquet"
+            offset = switch.get(cond)
+            write_parquet(_log(states, offset), folder / log, {"settings": {"road": {}}})
+            values = {m: v[c] * level * rng.normal(1.0, 0.05) for m, v in metrics.items()}
+            rows.append({"scenario": "A", "participant": person, "condition": cond, "log": log, **values})
+    pd.DataFrame(rows).to_csv(folder / "metrics.csv", index=False)
+    return folder
+
+
+def verdicts(folder) -> dict:
+    table = check_claims(folder)
+    return dict(zip(table["claim"], table["holds"], strict=True))
+
+
+def test_paper_like_study_keeps_the_metric_claims_and_the_log_claims(tmp_path):
+    folder = make_study(tmp_path / "s", BASE | PAPER_LIKE)
+    held = verdicts(folder)
+    for key in (
+        "assists_reduce_rms_e",
+        "tlc_below_gain_tuned_rms_e",
+        "max_theta_within_3_deg",
+        "max_theta_order",
+        "gain_tuned_smoother_tau_das",
+        "gain_tuned_status_sequence",
+        "switch_timing_similar",
+    ):
+        assert held[key] is True, key
+    table = pd.read_csv(folder / "claims.csv")
+    assert list(table["claim"]) == [c.key for c in CLAIMS]
+    assert table["wording"].str.len().min() > 20 and table["paper"].notna().all()
+
+
+def test_a_consistent_difference_breaks_an_alike_claim_and_an_order(tmp_path):
+    shifted = {"rms_tau_c": (0.56, 0.80, 0.52), "rms_e": (0.345, 0.114, 0.216)}
+    held = verdicts(make_study(tmp_path / "s", BASE | PAPER_LIKE | shifted))
+    assert held["rms_tau_c_alike"] is False
+    assert held["tlc_below_gain_tuned_rms_e"] is False
+    assert held["assists_reduce_rms_e"] is True
+
+
+def test_max_theta_spread_beyond_three_degrees_fails(tmp_path):
+    wide = {"max_abs_theta": (10.0, 11.0, 15.0)}
+    held = verdicts(make_study(tmp_path / "s", BASE | PAPER_LIKE | wide))
+    assert held["max_theta_within_3_deg"] is False and held["max_theta_order"] is True
+
+
+def test_counter_steer_sequence_and_late_switch_fail_the_log_claims(tmp_path):
+    folder = make_study(tmp_path / "s", BASE | PAPER_LIKE, COUNTER, {"gain_tuned": -0.4, "tlc": -1.0})
+    table = check_claims(folder).set_index("claim")
+    assert not table.loc["gain_tuned_status_sequence", "holds"]
+    assert table.loc["gain_tuned_status_sequence", "value"] == 0.0
+    assert not table.loc["switch_timing_similar", "holds"]
+    assert table.loc["switch_timing_similar", "value"] == pytest.approx(0.6, abs=0.02)
+
+
+def test_rules_on_small_arrays():
+    x = np.array([[1.0, 2.0, 3.0], [1.1, 2.2, 3.1], [0.9, 1.9, 2.8], [1.0, 2.1, 3.3], [1.2, 2.0, 2.9]])
+    assert reaches(CLAIM["max_theta_order"], x)
+    assert not reaches(CLAIM["max_theta_order"], x[:, ::-1])
+    assert reaches(CLAIM["max_theta_within_3_deg"], x) and not reaches(CLAIM["max_theta_within_3_deg"], 2 * x)
+    assert not reaches(CLAIM["rms_tau_c_alike"], x)  # consistent paired differences are significant
+    noise = np.random.default_rng(0).normal(0.0, 0.3, (5, 3))
+    assert reaches(CLAIM["rms_tau_c_alike"], 1.0 + noise)
+    assert reaches(CLAIM["tlc_below_gain_tuned_rms_e"], x[:, [0, 2, 1]])
+
+
+def test_five_person_draws():
+    assert [list(d) for d in five_person_draws(5, 1)] == [[0, 1, 2, 3, 4]]
+    assert len(five_person_draws(6, 1)) == 6
+    a, b = five_person_draws(40, 7), five_person_draws(40, 7)
+    assert len(a) == 200 and all((u == v).all() for u, v in zip(a, b, strict=True))
+    assert all(len(set(d)) == 5 for d in a)
+
+
+def test_status_sequence_drops_short_runs_and_merges_repeats():
+    state = np.array([1] * 50 + [2] * 100 + [3] * 3 + [2] * 50 + [4] * 40 + [1] * 30)
+    assert status_sequence(state, 0.01) == "I-II-IV-I"
+    assert status_sequence(state, 0.01, min_run_s=0.01) == "I-II-III-II-IV-I"
+
+
+def test_claims_command_prints_verdicts_and_refuses_a_folder_without_scenario_a(tmp_path):
+    folder = make_study(tmp_path / "s", BASE | PAPER_LIKE)
+    result = CliRunner().invoke(app, ["claims", str(folder)])
+    assert result.exit_code == 0 and "HOLDS" in result.output and "claims hold" in result.output
+    table = pd.read_csv(folder / "metrics.csv")
+    table["scenario"] = "B"
+    table.to_csv(folder / "metrics.csv", index=False)
+    result = CliRunner().invoke(app, ["claims", str(folder)])
+    assert result.exit_code == 2 and "no Scenario A trials" in result.output
+    assert len(result.output.strip().splitlines()) == 1

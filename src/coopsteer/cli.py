@@ -205,6 +205,23 @@ def claims(folder: Annotated[Path, typer.Argument(help="a study folder (coopstee
     typer.echo(f"-> {(folder / 'claims.csv').resolve()}")
 
 
+@app.command()
+@reports_errors
+def population(
+    out: Annotated[Path, typer.Option(help="folder for participants.csv, manifest.json and figures")],
+    participants: Annotated[int, typer.Option(help="participants to draw")] = 5,
+    seed: Annotated[
+        int, typer.Option(help="seed of the draw (a study with this seed draws the same)")
+    ] = 2015,
+    config: ConfigOpt = None,
+):
+    """Draw the virtual participants and write who drove: their parameters and figures."""
+    from coopsteer.study.participants import write_population
+
+    table = write_population(out, settings_from(config), participants, seed)
+    typer.echo(f"{len(table)} participants -> {(out / 'participants.csv').resolve()}")
+
+
 def _register_realtime() -> None:
     try:
         from coopsteer.realtime.commands import drive, wheel_app

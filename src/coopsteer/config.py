@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from coopsteer.errors import UserError
 
@@ -116,6 +116,8 @@ class Distribution(_Frozen):
 
     @model_validator(mode="after")
     def _ordered(self) -> Distribution:
+        if self.low > self.high:
+            raise ValueError(f"low = {self.low} is above high = {self.high}; give low <= high")
         if not self.low <= self.mean <= self.high:
             raise ValueError(
                 f"needs low <= mean <= high, got {self.low}, {self.mean}, {self.high} "
@@ -128,11 +130,48 @@ def _dist(mean: float, sd: float, low: float, high: float):
     return Field(default_factory=lambda: Distribution(mean=mean, sd=sd, low=low, high=high))
 
 
+#: Default correlations of the Gaussian copula over the driver parameters (``docs/driver-model.md``):
+#: a brisk driver has short lane changes, a high steering gain and a stiff arm; perception and
+#: muscle delays go together; so do wander and tolerance, and the two overtaking thresholds.
+DEFAULT_CORRELATION: dict[str, dict[str, float]] = {
+    "delay_s": {"activation_s": 0.3},
+    "steer_gain": {"k_arm_nm_per_rad": 0.3, "lc_stiffening": 0.2, "lc_duration_s": -0.4},
+    "wander_m": {"tolerance_m": 0.4},
+    "k_arm_nm_per_rad": {"lc_stiffening": 0.3, "lc_duration_s": -0.3},
+    "lc_stiffening": {"lc_duration_s": -0.3},
+    "start_gap_m": {"start_ttc_s": 0.5},
+    "return_gap_m": {"ahead_clear_m": 0.3},
+}
+
+
+def _merge_correlation(names: list[str], base: dict, given: dict) -> dict:
+    """``given`` pairs over ``base``, each pair stored once under the parameter that comes first."""
+    order = {n: i for i, n in enumerate(names)}
+    out = {a: dict(row) for a, row in base.items()}
+    seen: dict[tuple[str, str], float] = {}
+    for a, row in given.items():
+        if not isinstance(row, dict):
+            return given  # let validation name the wrong type
+        for b, r in row.items():
+            first, second = sorted((a, b), key=lambda n: order.get(n, -1))
+            if seen.get((first, second), r) != r:
+                raise ValueError(
+                    f"correlation of {first} and {second} is given twice ({seen[first, second]}, {r})"
+                )
+            seen[first, second] = r
+            out.setdefault(first, {})[second] = r
+    return out
+
+
 class DriverPopulationConfig(_Frozen):
     """Distributions of the virtual participants' parameters (``docs/driver-model.md``).
 
     The defaults are the Scenario A calibration of ``docs/calibration.md``. A table may give only
-    some of ``mean, sd, low, high``; the others keep their defaults.
+    some of ``mean, sd, low, high``; the others keep their defaults. ``copula = "gaussian"`` (the
+    default) draws the parameters jointly through a Gaussian copula with the pairwise
+    ``correlation`` (merged over :data:`DEFAULT_CORRELATION`; a pair set to 0 is independent);
+    ``copula = "independent"`` ignores the correlations and gives the independent draw of
+    coopsteer 0.1 exactly.
     """
 
     @model_validator(mode="before")
@@ -141,33 +180,82 @@ class DriverPopulationConfig(_Frozen):
         if not isinstance(data, dict):
             return data
         filled = dict(data)
+        names = cls.parameter_names()
         for name, value in data.items():
-            if name in cls.model_fields and isinstance(value, dict):
+            if name in names and isinstance(value, dict):
                 default = cls.model_fields[name].get_default(call_default_factory=True)
                 filled[name] = {**default.model_dump(), **value}
+        if isinstance(data.get("correlation"), dict):
+            filled["correlation"] = _merge_correlation(names, DEFAULT_CORRELATION, data["correlation"])
         return filled
 
+    @classmethod
+    def parameter_names(cls) -> list[str]:
+        """The distributed parameters, in the order of the settings (and of the participant record)."""
+        return [n for n, f in cls.model_fields.items() if f.annotation is Distribution]
+
     preview_s: Distribution = _dist(1.2, 0.1, 0.8, 2.0)
-    delay_s: Distribution = _dist(0.2, 0.02, 0.1, 0.35)
+    delay_s: Distribution = _dist(0.2, 0.04, 0.1, 0.35)
     steer_gain: Distribution = _dist(0.6, 0.1, 0.2, 1.2)
     ff_gain: Distribution = _dist(1.0, 0.05, 0.0, 1.5)
     integral_s: Distribution = _dist(15.0, 3.0, 3.0, 60.0)
     wander_m: Distribution = _dist(0.25, 0.08, 0.0, 0.8)
     tolerance_m: Distribution = _dist(0.3, 0.1, 0.0, 1.0)
     wander_tau_s: Distribution = _dist(4.0, 1.0, 1.0, 10.0)
-    activation_s: Distribution = _dist(0.1, 0.01, 0.05, 0.2)
+    activation_s: Distribution = _dist(0.1, 0.02, 0.05, 0.2)
     k_arm_nm_per_rad: Distribution = _dist(4.0, 1.0, 1.0, 15.0)
-    lc_stiffening: Distribution = _dist(8.0, 1.5, 1.0, 20.0)
+    lc_stiffening: Distribution = _dist(8.0, 2.0, 1.0, 20.0)
     sat_comp: Distribution = _dist(0.9, 0.1, 0.3, 1.3)
-    motor_noise_nm: Distribution = _dist(0.2, 0.06, 0.0, 0.6)
+    motor_noise_nm: Distribution = _dist(0.2, 0.1, 0.0, 0.6)
     motor_noise_tau_s: Distribution = _dist(0.15, 0.0, 0.15, 0.15)
     arm_inertia_kgm2: Distribution = _dist(0.06, 0.01, 0.01, 0.2)
     arm_damping_nms_per_rad: Distribution = _dist(0.5, 0.1, 0.05, 2.0)
-    lc_duration_s: Distribution = _dist(4.0, 0.35, 3.0, 7.0)
+    lc_duration_s: Distribution = _dist(4.0, 0.5, 3.0, 7.0)
     start_gap_m: Distribution = _dist(45.0, 8.0, 20.0, 75.0)
     start_ttc_s: Distribution = _dist(7.0, 1.0, 3.0, 15.0)
     return_gap_m: Distribution = _dist(20.0, 5.0, 8.0, 40.0)
     ahead_clear_m: Distribution = _dist(60.0, 5.0, 30.0, 80.0)
+    copula: Literal["gaussian", "independent"] = Field(
+        "gaussian", description="joint draw of the parameters: Gaussian copula or independent"
+    )
+    correlation: dict[str, dict[str, float]] = Field(
+        default_factory=lambda: {a: dict(row) for a, row in DEFAULT_CORRELATION.items()},
+        description="pairwise correlations of the Gaussian copula, [driver.correlation.<a>] <b> = r",
+    )
+
+    @field_validator("correlation")
+    @classmethod
+    def _positive_definite(cls, correlation: dict) -> dict:
+        names = cls.parameter_names()
+        for a, row in correlation.items():
+            for b, r in row.items():
+                bad = next((n for n in (a, b) if n not in names), None)
+                if bad is not None:
+                    raise ValueError(f"{bad!r} is not a driver parameter")
+                if a == b or not -1.0 < r < 1.0:
+                    raise ValueError(f"the pair {a}, {b} = {r} needs two parameters and -1 < r < 1")
+        smallest = float(np.linalg.eigvalsh(correlation_matrix(correlation, names)).min())
+        if smallest <= 1e-9:
+            raise ValueError(
+                f"the correlation matrix is not positive definite (smallest eigenvalue {smallest:.3g}); "
+                "lower some correlations"
+            )
+        return correlation
+
+    def correlation_matrix(self, names: list[str]) -> np.ndarray:
+        """The copula's correlation matrix over ``names`` (identity where no pair is given)."""
+        return correlation_matrix(self.correlation, names)
+
+
+def correlation_matrix(correlation: dict[str, dict[str, float]], names: list[str]) -> np.ndarray:
+    """Symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal."""
+    index = {n: i for i, n in enumerate(names)}
+    c = np.eye(len(names))
+    for a, row in correlation.items():
+        for b, r in row.items():
+            if a in index and b in index:
+                c[index[a], index[b]] = c[index[b], index[a]] = r
+    return c
 
 
 class Settings(_Frozen):

@@ -16,9 +16,9 @@ def test_a_participant_is_the_same_whatever_the_population_size():
     assert sample(3, 11)[0] != sample(3, 12)[0]
 
 
-def test_draws_respect_bounds_and_are_independent_between_parameters():
-    pop = DriverPopulationConfig()
-    people = sample(400, 5)
+def test_independent_draws_respect_bounds_and_are_independent_between_parameters():
+    pop = DriverPopulationConfig(copula="independent")
+    people = sample(400, 5, pop)
     z = []
     for name in PARAMETERS:
         d = getattr(pop, name)

@@ -2,7 +2,9 @@
 
 Every parameter of the three driver layers has a truncated normal distribution
 (:class:`coopsteer.config.Distribution`: mean, sd, low, high) in the settings tree
-``[driver]``; :func:`sample` draws ``n`` participants from one seed. The defaults are the
+``[driver]``, and the parameters are drawn jointly through a Gaussian copula with the
+settings' pairwise correlations (``[driver.correlation]``; ``copula = "independent"`` gives
+the independent draw); :func:`sample` draws ``n`` participants from one seed. The defaults are the
 Scenario A calibration documented in ``docs/calibration.md``. A participant's parameters
 never depend on the condition or the scenario.
 """
@@ -12,9 +14,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
+from scipy.special import ndtr, ndtri
 from scipy.stats import truncnorm
 
-from coopsteer.config import ConfigError, DriverPopulationConfig, check_seed
+from coopsteer.config import ConfigError, Distribution, DriverPopulationConfig, check_seed
 
 
 @dataclass(frozen=True)
@@ -63,6 +66,7 @@ class Participant:
 
 
 PARAMETERS = tuple(f.name for f in fields(Participant) if f.name != "id")
+assert list(PARAMETERS) == DriverPopulationConfig.parameter_names(), "settings and record disagree"
 
 
 def participant_id(index: int) -> str:
@@ -70,28 +74,56 @@ def participant_id(index: int) -> str:
     return f"P{index + 1:02d}"
 
 
+def participant_uniforms(seed: int, index: int) -> np.ndarray:
+    """One uniform per parameter from participant ``index``'s own stream (independent of n)."""
+    stream = np.random.SeedSequence(seed, spawn_key=(0x5EED, index))
+    return np.random.default_rng(stream).random(len(PARAMETERS))
+
+
+def copula_uniforms(u: np.ndarray, population: DriverPopulationConfig) -> np.ndarray:
+    """Gaussian copula: rows of uniforms ``u`` (participants x parameters) made dependent.
+
+    ``u -> Phi(L Phi^-1(u))`` on the parameters that have a non-zero correlation, with ``L`` the
+    Cholesky factor of their correlation matrix (Nelsen 2006, Sec. 2.9); every other column is
+    returned unchanged, bit for bit, so that zero correlations (or ``copula = "independent"``)
+    give exactly the independent draw.
+    """
+    if population.copula == "independent":
+        return u
+    c = population.correlation_matrix(list(PARAMETERS))
+    linked = np.flatnonzero(np.any(c != np.eye(len(PARAMETERS)), axis=1))
+    if linked.size == 0:
+        return u
+    chol = np.linalg.cholesky(c[np.ix_(linked, linked)])
+    z = ndtri(np.clip(u[:, linked], 1e-15, 1.0 - 1e-15))
+    out = u.copy()
+    out[:, linked] = ndtr(z @ chol.T)
+    return out
+
+
+def marginal_values(u: np.ndarray, d: Distribution) -> np.ndarray:
+    """Quantiles ``u`` of the truncated normal ``d`` (mean, sd, low, high); the mean when sd = 0."""
+    if d.sd == 0:
+        return np.full(u.shape, d.mean)
+    lo, hi = (d.low - d.mean) / d.sd, (d.high - d.mean) / d.sd
+    return truncnorm.ppf(u, lo, hi, loc=d.mean, scale=d.sd)
+
+
 def sample(n: int, seed: int, population: DriverPopulationConfig | None = None) -> list[Participant]:
     """Draw ``n`` participants from ``population`` (the calibrated default) with one ``seed``.
 
-    Participant i is the same for every n >= i + 1: each has its own random stream.
+    Each participant draws one uniform per parameter from its own stream, so participant i is
+    the same for every n >= i + 1; the uniforms are coupled by the Gaussian copula of the
+    settings (:func:`copula_uniforms`) and mapped through each parameter's truncated normal
+    quantile function.
     """
     if n < 1:
         raise ConfigError(f"n = {n}: a population needs at least one participant")
     seed = check_seed(seed)
     population = population or DriverPopulationConfig()
-    out = []
-    for i in range(n):
-        # one uniform per parameter from the participant's own stream, mapped through the
-        # truncated normal's quantile function: independent, and stable when parameters are added
-        stream = np.random.SeedSequence(seed, spawn_key=(0x5EED, i))
-        uniforms = np.random.default_rng(stream).random(len(PARAMETERS))
-        values = {}
-        for name, u in zip(PARAMETERS, uniforms, strict=True):
-            d = getattr(population, name)
-            if d.sd == 0:
-                values[name] = d.mean
-                continue
-            lo, hi = (d.low - d.mean) / d.sd, (d.high - d.mean) / d.sd
-            values[name] = float(truncnorm.ppf(u, lo, hi, loc=d.mean, scale=d.sd))
-        out.append(Participant(id=participant_id(i), **values))
-    return out
+    u = copula_uniforms(np.array([participant_uniforms(seed, i) for i in range(n)]), population)
+    columns = {name: marginal_values(u[:, j], getattr(population, name)) for j, name in enumerate(PARAMETERS)}
+    return [
+        Participant(id=participant_id(i), **{name: float(col[i]) for name, col in columns.items()})
+        for i in range(n)
+    ]

@@ -47,7 +47,7 @@ def _with(settings: Settings, key: str, value) -> Settings:
     data = settings.model_dump()
     if table not in data or field not in data[table]:
         raise ConfigError(f"--set: '{key}' is not a setting (use table.field or driver.<name>)")
-    if table == "driver":
+    if table == "driver" and isinstance(data[table][field], dict) and "mean" in data[table][field]:
         data[table][field]["mean"] = value
     else:
         data[table][field] = value

@@ -50,13 +50,7 @@ def plot_marginals(table: pd.DataFrame, population: DriverPopulationConfig, path
             ax.plot(x, truncnorm.pdf(x, lo, hi, loc=d.mean, scale=d.sd), color="k", lw=1)
         ax.set_title(f"{name}\n{d.mean:g} ± {d.sd:g} [{d.low:g}, {d.high:g}]", fontsize=8)
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(PARAMETERS) :]:
-        ax.axis("off")
-    fig.suptitle(f"{len(table)} virtual participants: drawn values and stated distributions", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _finish(fig, axes, len(PARAMETERS), f"{len(table)} virtual participants: drawn and stated", path)
 
 
 def correlated_pairs(population: DriverPopulationConfig) -> list[tuple[str, str, float]]:
@@ -79,9 +73,14 @@ def plot_pairs(table: pd.DataFrame, population: DriverPopulationConfig, path: Pa
         ax.set_xlabel(a, fontsize=8)
         ax.set_ylabel(b, fontsize=8)
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(pairs) :]:
+    return _finish(fig, axes, len(pairs), f"Correlated traits ({population.copula} draw)", path)
+
+
+def _finish(fig, axes, used: int, title: str, path: Path) -> Path:
+    """Hide the unused panels, title the figure and write it."""
+    for ax in list(axes.flat)[used:]:
         ax.axis("off")
-    fig.suptitle(f"Correlated traits ({population.copula} draw)", fontsize=10)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

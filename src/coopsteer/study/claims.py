@@ -306,7 +306,7 @@ def claims_text(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def check_claims(folder: str | Path) -> pd.DataFrame:
+def check_claims(folder: str | Path, events: pd.DataFrame | None = None) -> pd.DataFrame:
     """Check the paper's Scenario A findings on a study folder; write and return ``claims.csv``.
 
     Parameters
@@ -315,6 +315,9 @@ def check_claims(folder: str | Path) -> pd.DataFrame:
         A study folder (``coopsteer study --out DIR``): its ``metrics.csv`` (or its logs, scored
         when the table is missing), its manifest's seed (for the five-person draws) and, for the
         status-sequence and switch-timing claims, its ``logs/``.
+    events : pandas.DataFrame, optional
+        The folder's lane-change table (:func:`~coopsteer.study.lane_changes.lane_change_table`)
+        when the caller has it already; read from the logs otherwise.
 
     Returns
     -------
@@ -326,8 +329,9 @@ def check_claims(folder: str | Path) -> pd.DataFrame:
     """
     folder = Path(folder)
     per_trial, manifest = study_trials(folder)
-    assisted = per_trial[per_trial["condition"].isin(["gain_tuned", "tlc"])]
-    events = lane_change_table(folder, assisted)
+    if events is None:
+        events = lane_change_table(folder, per_trial[per_trial["condition"].isin(["gain_tuned", "tlc"])])
+    events = events[events["scenario"] == "A"]
     table = evaluate_claims(per_trial, events, int(manifest.get("seed", 0)))
     table.to_csv(folder / "claims.csv", index=False)
     return table

@@ -15,7 +15,10 @@ import pandas as pd
 
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics, repeated_measures, segment
 from coopsteer.sim.log import read_parquet
+from coopsteer.study.claims import check_claims
 from coopsteer.study.figures import bar_chart, lane_change_courses
+from coopsteer.study.lane_changes import lane_change_table
+from coopsteer.study.robustness import write_robustness
 from coopsteer.study.table import comparison_a, paper_scenario_a, table2, table2_markdown
 
 FIGURES = {  # figure number -> (metric, axis label)
@@ -94,6 +97,7 @@ def write_report(
     table: pd.DataFrame,
     stats: pd.DataFrame,
     figures: list[Path],
+    sections: list[str] = (),
 ) -> Path:
     """A self-contained HTML report: tables, figures inline, settings and version."""
     parts = [
@@ -113,6 +117,7 @@ def write_report(
     if (table["scenario"] == "A").any():
         parts.append(_table_html(comparison_a(table)))
     parts += [
+        *sections,
         "<h2>Repeated-measures statistics</h2>",
         _table_html(stats),
         "<h2>Figures</h2>",
@@ -152,4 +157,16 @@ def build_outputs(folder: str | Path) -> Path:
         path = figdir / f"fig{no}_{metric}.png"
         bar_chart(table, metric, label, f"Fig. {no}: {label}, mean ± SD", path, paper)
         figures.append(path)
-    return write_report(folder, manifest, per_trial, table, stats, figures)
+    return write_report(folder, manifest, per_trial, table, stats, figures, findings(folder, per_trial))
+
+
+def findings(folder: Path, per_trial: pd.DataFrame) -> list[str]:
+    """Report sections on the lane changes: robustness (who the assist follows) and the paper's claims."""
+    events = lane_change_table(folder, per_trial)
+    followed, drivers, figure = write_robustness(folder, events)
+    parts = ["<h2>Robustness: lane changes the assist followed</h2>", _table_html(followed), _img(figure)]
+    parts += ["<h3>Per driver</h3>", _table_html(drivers)]
+    if (per_trial["scenario"] == "A").any():
+        claims = check_claims(folder, events)
+        parts += ["<h2>The paper's Scenario A findings</h2>", _table_html(claims.drop(columns="rule"))]
+    return parts

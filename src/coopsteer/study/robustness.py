@@ -1,0 +1,105 @@
+"""Robustness as an outcome: for whom does the assist follow the driver into the other lane?
+
+Whether an assist's target moves with a lane change is an outcome of the study, never a
+calibration target. From the lane-change table (:mod:`coopsteer.study.lane_changes`):
+
+* :func:`followed_by_condition` — per scenario and assisted condition, the share of lane changes
+  whose target followed the driver (the ``target_followed`` definition, pooled over lane changes;
+  without an assist the "target" is the lane the car is in, so it always follows);
+* :func:`followed_by_driver` — per scenario and participant, the driver's lane-change
+  briskness (median peak lateral speed [m/s] of the lane changes without assist, where nothing
+  pushes back; all conditions when the study has no ``none`` trials) beside the share followed
+  in each assisted condition;
+* :func:`plot_followed_by_briskness` — that share against the briskness, one panel per scenario.
+
+:func:`write_robustness` writes ``robustness.csv``, ``followed_by_driver.csv`` and
+``figures/robustness.png`` into a study folder.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from coopsteer.study.figures import CONDITION_COLORS, CONDITION_LABELS  # noqa: E402
+
+ASSISTED = ("gain_tuned", "tlc")
+
+
+def followed_by_condition(events: pd.DataFrame) -> pd.DataFrame:
+    """Scenario x condition: lane changes, how many the target followed, and the share."""
+    rows = []
+    assisted = events[events["condition"].isin(ASSISTED)]
+    for (scenario, condition), group in assisted.groupby(["scenario", "condition"], sort=True):
+        known = group["followed"].dropna()
+        rows.append(
+            {
+                "scenario": scenario,
+                "condition": condition,
+                "lane_changes": len(group),
+                "followed": int(known.sum()),
+                "share_followed": float(known.mean()) if len(known) else float("nan"),
+                "median_peak_lateral_speed": float(group["peak_lateral_speed"].median()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def followed_by_driver(events: pd.DataFrame) -> pd.DataFrame:
+    """Scenario x participant: briskness [m/s] and the share followed in each assisted condition."""
+    rows = []
+    for (scenario, person), group in events.groupby(["scenario", "participant"], sort=True):
+        own = group[group["condition"] == "none"]
+        row = {
+            "scenario": scenario,
+            "participant": person,
+            "briskness_mps": float((own if len(own) else group)["peak_lateral_speed"].median()),
+        }
+        for condition in ASSISTED:
+            share = group.loc[group["condition"] == condition, "followed"].dropna()
+            row[f"followed_{condition}"] = float(share.mean()) if len(share) else float("nan")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def plot_followed_by_briskness(drivers: pd.DataFrame, path: Path) -> Path:
+    """Share of a driver's lane changes followed, against the driver's briskness; one panel per scenario."""
+    scenarios = sorted(drivers["scenario"].unique())
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.5 * len(scenarios), 3.4), squeeze=False)
+    for ax, scenario in zip(axes[0], scenarios, strict=True):
+        mine = drivers[drivers["scenario"] == scenario]
+        for condition in ASSISTED:
+            ax.scatter(
+                mine["briskness_mps"],
+                mine[f"followed_{condition}"],
+                s=18,
+                alpha=0.7,
+                color=CONDITION_COLORS[condition],
+                label=CONDITION_LABELS[condition],
+            )
+        ax.set_title(f"Scenario {scenario}", fontsize=9)
+        ax.set_xlabel("briskness: median peak lateral speed without assist [m/s]", fontsize=8)
+        ax.set_ylabel("share of lane changes the target followed", fontsize=8)
+        ax.set_ylim(-0.05, 1.05)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def write_robustness(folder: str | Path, events: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, Path]:
+    """Write ``robustness.csv``, ``followed_by_driver.csv`` and ``figures/robustness.png``."""
+    folder = Path(folder)
+    by_condition = followed_by_condition(events)
+    drivers = followed_by_driver(events)
+    by_condition.to_csv(folder / "robustness.csv", index=False)
+    drivers.to_csv(folder / "followed_by_driver.csv", index=False)
+    (folder / "figures").mkdir(exist_ok=True)
+    figure = plot_followed_by_briskness(drivers, folder / "figures" / "robustness.png")
+    return by_condition, drivers, figure

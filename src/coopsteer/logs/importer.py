@@ -1,0 +1,120 @@
+"""Foreign log -> our log schema: read (:mod:`.readers`), align (:mod:`.align`), name the columns.
+
+The result has every column of :data:`coopsteer.sim.log.COLUMNS` in order: mapped and derived
+ones filled, the others NaN (one shared array, so an hour at 1 kHz stays small), plus
+``segment`` when a gap split the log. Integer columns stay float when they hold NaN. The
+metadata names the source file and its SHA-256, the mapping, the time base and how every
+signal was aligned; a log written by coopsteer also brings back its own metadata.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from coopsteer import __version__
+from coopsteer.logs.align import align, derive_ydot
+from coopsteer.logs.mapping import Mapping, load_mapping, own_mapping
+from coopsteer.logs.readers import read_source
+from coopsteer.sim.log import COLUMNS, NAMES, LogError, read_log, write_parquet
+
+
+@dataclass
+class ImportedLog:
+    """A foreign log in our schema: ``frame`` (one row per aligned sample) and ``meta``."""
+
+    frame: pd.DataFrame
+    meta: dict
+
+    def save(self, path: str | Path) -> Path:
+        """Write it as a trial log (Parquet, atomically)."""
+        return write_parquet(self.frame, path, self.meta)
+
+
+def file_hash(path: Path) -> str:
+    """SHA-256 of a file, or of every file of a folder (a ROS 2 bag) by sorted relative path."""
+    digest = hashlib.sha256()
+    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    for p in files:
+        if path.is_dir():
+            digest.update(p.relative_to(path).as_posix().encode() + b"\0")
+        with open(p, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def schema_frame(t: np.ndarray, columns: dict[str, np.ndarray], segment: np.ndarray | None) -> pd.DataFrame:
+    """A frame of every schema column; absent ones share one NaN array."""
+    nan = np.full(t.size, np.nan)
+    data: dict[str, np.ndarray] = {"t": t}
+    for name, dtype, _, _ in COLUMNS[1:]:
+        values = columns.get(name)
+        if values is None:
+            data[name] = nan
+        elif dtype.startswith("i") and np.isfinite(values).all():
+            data[name] = values.astype(dtype)
+        else:
+            data[name] = values
+    if segment is not None:
+        data["segment"] = segment
+    return pd.DataFrame(data, copy=False)
+
+
+def import_log(path: str | Path, mapping: Mapping | str | Path | None = None) -> ImportedLog:
+    """Read a foreign log through its mapping into our schema (see the module docstring).
+
+    ``mapping`` is a :class:`Mapping`, the path of a mapping TOML file, or None for a log
+    coopsteer wrote itself (MCAP or ROS 2 bag, ``logs/coopsteer.toml``).
+    """
+    path = Path(path)
+    if mapping is None:
+        mapping = own_mapping()
+    elif not isinstance(mapping, Mapping):
+        mapping = load_mapping(mapping)
+    source = read_source(path, mapping)
+    kinds = {n: mapping.kind_of(n) for n in source.signals}
+    aligned = align(source.signals, mapping.align, kinds)
+    derived = derive_ydot(aligned, mapping.derive)
+    frame = schema_frame(aligned.t, aligned.columns, aligned.segment)
+    meta = dict(source.meta)
+    if mapping.road is not None:
+        settings = dict(meta.get("settings", {}))
+        settings["road"] = {**settings.get("road", {}), **mapping.road.model_dump()}
+        meta["settings"] = settings
+    meta["import"] = {
+        "version": __version__,
+        "source": str(path),
+        "source_sha256": file_hash(path),
+        "format": source.format,
+        "mapping": mapping.model_dump(mode="json"),
+        "time_base": {k: v for k, v in aligned.info.items() if k != "signals"},
+        "signals": aligned.info["signals"],
+        "derived": {"ydot": derived} if derived else {},
+        "missing": [n for n in NAMES[1:] if n not in aligned.columns],
+    }
+    return ImportedLog(frame, meta)
+
+
+def read_any(path: str | Path, mapping: Mapping | str | Path | None = None) -> tuple[pd.DataFrame, dict]:
+    """A log in our schema: our Parquet/CSV as it is, anything else (or any log with a mapping) imported.
+
+    A ``segment`` column (a split import) becomes ``trial``, so the metrics score each segment
+    on its own.
+    """
+    path = Path(path)
+    ours = path.suffix.lower() in (".parquet", ".csv") and not path.is_dir()
+    if mapping is None and ours:
+        frame, meta = read_log(path)
+    elif mapping is None and path.suffix.lower() not in (".mcap",) and not path.is_dir():
+        raise LogError(f"{path} is not a coopsteer log; give a mapping file with --map (docs/log-format.md)")
+    else:
+        imported = import_log(path, mapping)
+        frame, meta = imported.frame, imported.meta
+    if "segment" in frame.columns and "trial" not in frame.columns:
+        frame = frame.rename(columns={"segment": "trial"})
+    return frame, meta

@@ -1,0 +1,162 @@
+"""MCAP through the ``mcap`` library: chunk by chunk, ROS 2 (``mcap-ros2-support``) and JSON channels.
+
+An indexed file is read chunk by chunk in file order (``mcap.stream_reader.breakup_chunk``), so
+the messages of a topic come in the order they were written and memory holds one chunk's
+messages at a time; a file without a summary is streamed (``mcap.reader.NonSeekingReader``).
+JSON channels are decoded one chunk at a time by one ``json.loads`` of the chunk's messages.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from collections import defaultdict
+from pathlib import Path
+
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.reader import NonSeekingReader, make_reader
+from mcap.records import Chunk, Message
+from mcap.stream_reader import breakup_chunk
+from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
+
+from coopsteer.logs.mapping import Mapping
+from coopsteer.logs.readers import (
+    BATCH,
+    META_RECORD,
+    TopicSink,
+    check_topics,
+    collect,
+    embedded_meta,
+    sinks_for,
+)
+from coopsteer.sim.log import LogError
+
+#: What a corrupt or truncated file raises inside the library (and zstd / lz4 below it).
+_BROKEN = (McapError, struct.error, EOFError, ValueError, KeyError, IndexError, RuntimeError, OSError)
+
+
+def _corrupt(path: Path, exc: Exception) -> LogError:
+    detail = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
+    return LogError(
+        f"{path} is not a readable MCAP file: corrupt or truncated ({detail}); "
+        "re-export it, or recover what is left with 'mcap recover'"
+    )
+
+
+class _Decoders:
+    """One decoder per channel: JSON (bulk per batch) or a ROS 2 CDR decoder."""
+
+    def __init__(self, channels: dict, schemas: dict):
+        self.channels, self.schemas = channels, schemas
+        self.ros2 = Ros2DecoderFactory()
+        self.cache: dict[int, object] = {}
+
+    def decode(self, channel_id: int, datas: list[bytes], first: int) -> list:
+        channel = self.channels[channel_id]
+        if channel.message_encoding == "json":
+            try:
+                return json.loads(b"[" + b",".join(datas) + b"]")
+            except ValueError:
+                for i, d in enumerate(datas):
+                    try:
+                        json.loads(d)
+                    except ValueError:
+                        raise LogError(
+                            f"topic {channel.topic!r} message {first + i} is not valid JSON; "
+                            "re-export the file"
+                        ) from None
+                raise
+        fn = self.cache.get(channel_id)
+        if fn is None:
+            schema = self.schemas.get(channel.schema_id)
+            fn = self.ros2.decoder_for(channel.message_encoding, schema)
+            if fn is None:
+                raise LogError(
+                    f"topic {channel.topic!r} is encoded as {channel.message_encoding!r}, which coopsteer "
+                    "cannot decode; convert it to ROS 2 (cdr) or JSON"
+                )
+            self.cache[channel_id] = fn
+        return [fn(d) for d in datas]
+
+
+def _feed(batch: dict, decoders: _Decoders, sinks: dict[str, TopicSink]) -> None:
+    for cid, (datas, logs, pubs) in batch.items():
+        sink = sinks[decoders.channels[cid].topic]
+        sink.add(decoders.decode(cid, datas, sink.count), logs, pubs)
+    batch.clear()
+
+
+def _append(batch: dict, msg: Message) -> None:
+    datas, logs, pubs = batch[msg.channel_id]
+    datas.append(msg.data)
+    logs.append(msg.log_time)
+    pubs.append(msg.publish_time)
+
+
+def _read_chunks(f, summary, sinks: dict[str, TopicSink]) -> None:
+    wanted = {cid for cid, c in summary.channels.items() if c.topic in sinks}
+    decoders = _Decoders(summary.channels, summary.schemas)
+    for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        if not any(index.message_index_offsets.get(cid) for cid in wanted) and index.message_index_offsets:
+            continue
+        f.seek(index.chunk_start_offset + 1 + 8)  # past the chunk record's opcode and length
+        batch: dict = defaultdict(lambda: ([], [], []))
+        for rec in breakup_chunk(Chunk.read(ReadDataStream(f))):
+            if type(rec) is Message and rec.channel_id in wanted:
+                _append(batch, rec)
+        _feed(batch, decoders, sinks)
+
+
+def _read_stream(f, sinks: dict[str, TopicSink]) -> set[str]:
+    """Read a file without an index linearly; returns the topics seen."""
+    f.seek(0)
+    channels, schemas, seen = {}, {}, set()
+    decoders = _Decoders(channels, schemas)
+    batch: dict = defaultdict(lambda: ([], [], []))
+    count = 0
+    for schema, channel, msg in NonSeekingReader(f).iter_messages(log_time_order=False):
+        seen.add(channel.topic)
+        if channel.topic not in sinks:
+            continue
+        channels[channel.id] = channel
+        if schema is not None:
+            schemas[schema.id] = schema
+        _append(batch, msg)
+        count += 1
+        if count % BATCH == 0:
+            _feed(batch, decoders, sinks)
+    _feed(batch, decoders, sinks)
+    return seen
+
+
+def _metadata(reader) -> dict:
+    try:
+        for record in reader.iter_metadata():
+            if record.name == META_RECORD:
+                return embedded_meta(record.metadata.get("meta"))
+    except _BROKEN:
+        return {}
+    return {}
+
+
+def read_mcap(path: Path, mapping: Mapping):
+    """Signals and embedded coopsteer metadata of an MCAP file."""
+    sinks = sinks_for(mapping)
+    with open(path, "rb") as f:
+        try:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is not None and summary.chunk_indexes:
+                check_topics(path, {c.topic for c in summary.channels.values()}, sinks)
+                _read_chunks(f, summary, sinks)
+                meta = _metadata(reader)
+            else:
+                seen = _read_stream(f, sinks)
+                check_topics(path, seen, sinks)
+                meta = {}
+        except LogError:
+            raise
+        except _BROKEN as exc:
+            raise _corrupt(path, exc) from None
+    return collect(sinks), meta

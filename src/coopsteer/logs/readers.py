@@ -1,0 +1,214 @@
+"""Readers of foreign logs, each on the library made for its format (no hand-written parsers).
+
+* MCAP: ``mcap`` (chunk by chunk), ROS 2 messages decoded by ``mcap-ros2-support``, JSON
+  channels by the standard library's ``json``;
+* ROS 1 bags and ROS 2 bags (SQLite or MCAP storage): ``rosbags`` (no ROS install);
+* JOAN's CSV recordings, plain CSV: ``pandas``; Parquet: ``pyarrow``.
+
+Each returns a :class:`Source`: one :class:`RawSignal` per mapped schema column, with the
+stamps as recorded (integer nanoseconds or float seconds) in storage order, values scaled to
+SI units. Checking and aligning the stamps is :mod:`coopsteer.logs.align`'s job.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from coopsteer.logs.fields import fields_of, getter, stamps_ns, time_keys
+from coopsteer.logs.mapping import MESSAGE_FORMATS, FieldRef, Mapping
+from coopsteer.sim.log import LogError
+
+#: Messages decoded at once per topic (bounds the memory of decoded objects).
+BATCH = 20_000
+#: Name of the MCAP metadata record (and rosbag2 custom-data key) holding a coopsteer log's metadata.
+META_RECORD = "coopsteer"
+
+
+@dataclass
+class RawSignal:
+    """One mapped signal as recorded: stamps (int64 ns or float64 s) and SI values, in storage order."""
+
+    name: str
+    where: str
+    stamps: np.ndarray
+    values: np.ndarray
+    word: str = "message"
+    ids: np.ndarray | None = None
+
+    def sample(self, i: int) -> str:
+        """How a user finds sample ``i``: ``message 12`` or ``line 14``."""
+        return f"{self.word} {int(self.ids[i]) if self.ids is not None else i}"
+
+
+@dataclass
+class Source:
+    """Everything read from one foreign log."""
+
+    format: str
+    signals: dict[str, RawSignal]
+    meta: dict = field(default_factory=dict)
+
+
+def detect_format(path: Path, mapping: Mapping) -> str:
+    """The mapping's format, or one told by the file name."""
+    if mapping.format != "auto":
+        return mapping.format
+    suffix = path.suffix.lower()
+    if path.is_dir() or suffix == ".db3":
+        return "rosbag2"
+    known = {".mcap": "mcap", ".bag": "rosbag1", ".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+    if suffix in known:
+        return known[suffix]
+    raise LogError(
+        f"cannot tell the format of {path} from its name; set format = one of "
+        f"{', '.join(MESSAGE_FORMATS)}, joan, csv, parquet in the mapping"
+    )
+
+
+def read_source(path: str | Path, mapping: Mapping) -> Source:
+    """Read the mapped signals of the log at ``path``."""
+    path = Path(path)
+    if not path.exists():
+        raise LogError(f"log {path} does not exist")
+    fmt = detect_format(path, mapping)
+    if fmt in MESSAGE_FORMATS:
+        for name, spec in mapping.signals.items():
+            if spec.topic is None:
+                raise LogError(f"signal {name!r} has no topic; a {fmt} log needs signals.{name}.topic")
+        if mapping.time.source == "module":
+            raise LogError(f'time source "module" is for JOAN files; use "log_time" or a field for {fmt}')
+    if fmt == "mcap":
+        from coopsteer.logs.read_mcap import read_mcap
+
+        return Source(fmt, *read_mcap(path, mapping))
+    if fmt in ("rosbag1", "rosbag2"):
+        from coopsteer.logs.read_bag import read_bag
+
+        return Source(fmt, *read_bag(path, mapping, fmt))
+    from coopsteer.logs.read_table import read_table
+
+    return Source(fmt, read_table(path, mapping, fmt))
+
+
+def to_floats(values: list, where: str, word: str, start: int) -> np.ndarray:
+    """Float64 array of decoded values (None -> NaN, "Infinity" -> inf); a non-number is named."""
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        for i, v in enumerate(values):
+            try:
+                float(v if v is not None else "nan")
+            except (TypeError, ValueError):
+                raise LogError(
+                    f"{where} is not a number at {word} {start + i} (value {str(v)[:40]!r}); "
+                    "map a numeric field"
+                ) from None
+        raise
+
+
+class TopicSink:
+    """Collects the mapped signals of one topic from batches of decoded messages."""
+
+    def __init__(self, topic: str, mapping: Mapping):
+        self.topic = topic
+        self.specs = {n: s for n, s in mapping.signals.items() if s.topic == topic}
+        self.getters = {n: getter(s.field) for n, s in self.specs.items()}
+        src = mapping.time.source
+        self.stamp_field = src.field if isinstance(src, FieldRef) else None
+        self.stamp_get = getter(self.stamp_field) if self.stamp_field else None
+        self.publish = src == "publish_time"
+        self.scale = mapping.time.scale
+        self.values: dict[str, list[np.ndarray]] = defaultdict(list)
+        self.stamps: list[np.ndarray] = []
+        self.count = 0
+
+    def where(self, name: str) -> str:
+        return f"topic {self.topic!r} field {self.specs[name].field!r}"
+
+    def _pick(self, msgs: list, get, what: str, hint: str) -> list:
+        try:
+            return [get(m) for m in msgs]
+        except (KeyError, AttributeError, IndexError, TypeError):
+            for i, m in enumerate(msgs):
+                try:
+                    get(m)
+                except (KeyError, AttributeError, IndexError, TypeError):
+                    have = ", ".join(fields_of(m)[:12])
+                    raise LogError(
+                        f"topic {self.topic!r} has no field {what!r} at message {self.count + i} "
+                        f"(its fields: {have}); fix {hint} in the mapping"
+                    ) from None
+            raise
+
+    def add(self, msgs: list, log_times: list[int], publish_times: list[int]) -> None:
+        """Append one batch of decoded messages and their record times [ns]."""
+        if not msgs:
+            return
+        for name, get in self.getters.items():
+            raw = self._pick(msgs, get, self.specs[name].field, f"signals.{name}.field")
+            spec = self.specs[name]
+            vals = to_floats(raw, self.where(name), "message", self.count)
+            self.values[name].append(
+                vals * spec.scale + spec.offset if spec.scale != 1 or spec.offset else vals
+            )
+        if self.stamp_get is None:
+            self.stamps.append(np.asarray(publish_times if self.publish else log_times, dtype=np.int64))
+        else:
+            raw = self._pick(msgs, self.stamp_get, self.stamp_field, "time.source.field")
+            keys = time_keys(raw[0])
+            if keys is not None:
+                self.stamps.append(stamps_ns(raw, keys))
+            else:
+                where = f"topic {self.topic!r} time field {self.stamp_field!r}"
+                self.stamps.append(to_floats(raw, where, "message", self.count) * self.scale)
+        self.count += len(msgs)
+
+    def signals(self) -> dict[str, RawSignal]:
+        stamps = np.concatenate(self.stamps) if self.stamps else np.empty(0)
+        return {
+            n: RawSignal(n, self.where(n), stamps, np.concatenate(self.values[n]) if self.stamps else stamps)
+            for n in self.specs
+        }
+
+
+def sinks_for(mapping: Mapping) -> dict[str, TopicSink]:
+    """One :class:`TopicSink` per mapped topic."""
+    return {t: TopicSink(t, mapping) for t in sorted({s.topic for s in mapping.signals.values()})}
+
+
+def check_topics(path: Path, have: set[str], sinks: dict[str, TopicSink]) -> None:
+    """A mapped topic that is not in the log is named, with the topics that are."""
+    for topic, sink in sinks.items():
+        if topic not in have:
+            name = next(iter(sink.specs))
+            listed = ", ".join(sorted(have)[:15]) or "none"
+            raise LogError(
+                f"topic {topic!r} is not in {path} (its topics: {listed}); "
+                f"fix signals.{name}.topic in the mapping"
+            )
+
+
+def collect(sinks: dict[str, TopicSink]) -> dict[str, RawSignal]:
+    """Every sink's signals; a topic without messages is refused."""
+    out: dict[str, RawSignal] = {}
+    for topic, sink in sinks.items():
+        if sink.count == 0:
+            raise LogError(f"topic {topic!r} has no messages; map a topic that was recorded")
+        out.update(sink.signals())
+    return out
+
+
+def embedded_meta(text: str | None) -> dict:
+    """The coopsteer metadata a coopsteer-written file carries, or {}."""
+    if not text:
+        return {}
+    try:
+        meta = json.loads(text)
+    except ValueError:
+        return {}
+    return meta if isinstance(meta, dict) else {}

@@ -41,6 +41,7 @@ def run(
     out: Annotated[Path, typer.Option(help="Parquet log to write")] = Path("run.parquet"),
     plot: Annotated[Path | None, typer.Option(help="PNG of the Fig. 5-style time course")] = None,
     config: ConfigOpt = None,
+    format_: Annotated[str, typer.Option("--format", help="log format: parquet or mcap")] = "parquet",
 ):
     """Simulate one trial and write its log (and optionally its figure)."""
     from rich.console import Console
@@ -53,13 +54,20 @@ def run(
         raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
     if participant < 1:
         raise UserError(f"--participant {participant} must be 1 or more")
+    if format_ not in ("parquet", "mcap"):
+        raise UserError(f"--format {format_!r} is not a log format; use parquet or mcap")
     settings = settings_from(config).with_condition(condition)
     scen = load_scenario(scenario)
     person = sample(participant, seed, settings.driver)[participant - 1]
     console = Console(stderr=True)
     with console.status("compiling and simulating (the first run compiles, later ones are cached)"):
         result = run_trial(Trial(settings, person, scen, seed))
-    result.save(out)
+    if format_ == "mcap":
+        from coopsteer.logs import export_log
+
+        export_log(result.to_pandas(), result.meta, out, "mcap")
+    else:
+        result.save(out)
     if plot is not None:
         result.plot(plot)
     m = result.meta
@@ -107,16 +115,17 @@ def study(
 def metrics(
     logs: Annotated[list[Path], typer.Argument(help="trial logs (Parquet or CSV in the log schema)")],
     out: Annotated[Path | None, typer.Option(help="CSV to write; printed when omitted")] = None,
+    map_: Annotated[Path | None, typer.Option("--map", help="mapping TOML for foreign logs")] = None,
 ):
     """Segment and score your own logs with the paper's metrics (one row per log)."""
     import pandas as pd
 
     from coopsteer.analysis import metrics as score
-    from coopsteer.sim.log import read_log
+    from coopsteer.logs import read_any
 
     rows = []
     for path in logs:
-        frame, meta = read_log(path)
+        frame, meta = read_any(path, map_)
         road = meta.get("settings", {}).get("road", {})
         row = score(
             frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
@@ -195,6 +204,12 @@ def calibrate(
     typer.echo(f"loss {value:.2f}; gain-tuned lane changes followed by the target switch: {followed:.1%}")
 
 
+def _register_logs() -> None:
+    from coopsteer.logs.commands import register
+
+    register(app)
+
+
 def _register_realtime() -> None:
     try:
         from coopsteer.realtime.commands import drive, wheel_app
@@ -205,6 +220,7 @@ def _register_realtime() -> None:
 
 
 _register_realtime()
+_register_logs()
 
 
 def main() -> None:  # pragma: no cover - console entry

@@ -1,0 +1,154 @@
+"""Replay: what would the assist have done on a recorded drive? Open loop.
+
+The estimator (Eqs. 3-10) and one condition's decisions (gain Eq. 12, target lane Eqs. 13-15,
+torque Eq. 11) run on the recorded ``t, y, ydot, psi, tau_c``. The assist's own pseudo-work
+``w_das`` is that of the torque *it* would have commanded (the assist knows its command), so
+on a drive without an assist the gain-tuned one still meets State II when its torque opposes
+the driver. **Open loop**: the driver did not feel these torques, and the vehicle did not
+move by them; a closed-loop answer needs the simulator (``coopsteer run``).
+
+Inputs: ``t, y, ydot, tau_c`` required; ``psi`` [rad] if recorded, else ``ydot / V`` (the
+heading of a vehicle without side slip; V from ``vehicle.speed_kph``). Settings (gains,
+thresholds, window, road) come from :class:`coopsteer.config.Settings`. Each ``segment``/``trial``
+of a split log is replayed on its own from a fresh state (target lane = the lane the vehicle
+is in, no torque).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from coopsteer import __version__
+from coopsteer.assist.gain import GAIN_FORMS
+from coopsteer.assist.lkas import lag_factor
+from coopsteer.codes import Condition
+from coopsteer.config import Settings
+from coopsteer.estimation.cooperative import estimate_status, window_length
+from coopsteer.logs.decide import decide
+from coopsteer.model.road import side_sign
+from coopsteer.sim.log import LogError, write_parquet
+
+OPEN_LOOP_NOTE = (
+    "open-loop replay: the assist's decisions computed on recorded signals; "
+    "the driver did not feel these torques and the vehicle did not move by them"
+)
+REQUIRED = ("t", "y", "ydot", "tau_c")
+#: Recorded columns kept beside the replayed ones, as ``recorded_<name>``.
+RECORDED = ("state", "K", "y_d", "tau_das")
+
+
+@dataclass
+class ReplayResult:
+    """Replayed decisions beside the recorded signals; ``meta`` says it is open loop."""
+
+    frame: pd.DataFrame
+    meta: dict
+
+    def to_pandas(self) -> pd.DataFrame:
+        return self.frame
+
+    def save(self, path: str | Path) -> Path:
+        return write_parquet(self.frame, path, self.meta)
+
+    def plot(self, path: str | Path | None = None):
+        from coopsteer.logs.replay_figure import replay_figure
+
+        return replay_figure(self.frame, self.meta, path)
+
+
+def _column(frame: pd.DataFrame, name: str) -> np.ndarray:
+    if name not in frame.columns:
+        raise LogError(f"replay needs column {name!r}; map it (or y, from which ydot is derived)")
+    values = frame[name].to_numpy(dtype=float)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise LogError(
+            f"column {name!r} is not finite at row {i} (value {values[i]}); replay needs it everywhere"
+        )
+    return values
+
+
+def _arguments(settings: Settings, dt: float):
+    est, asst, road = settings.estimator, settings.assist, settings.road
+    thresholds = np.array([est.gamma1_sq, est.gamma2_sq, asst.delta_sq, asst.tlc_threshold_s])
+    gains = np.array(
+        [
+            asst.k0_nm_per_m,
+            asst.a,
+            asst.b,
+            float(GAIN_FORMS[asst.gain_form]),
+            lag_factor(dt, asst.lag_s),
+            settings.vehicle.speed_mps * asst.preview_time_s,
+            asst.max_torque_nm,
+        ]
+    )
+    lanes = np.array([road.lane_width_m, side_sign(road.traffic_side), float(road.n_lanes)])
+    return thresholds, gains, lanes
+
+
+def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> pd.DataFrame:
+    t, y, ydot, tau_c = (_column(seg, n) for n in REQUIRED)
+    psi = (
+        _column(seg, "psi")
+        if "psi" in seg and np.isfinite(seg["psi"]).all()
+        else ydot / settings.vehicle.speed_mps
+    )
+    est = settings.estimator
+    tau_rec = seg["tau_das"].to_numpy(float) if "tau_das" in seg else np.zeros_like(t)
+    tau_rec = np.where(np.isfinite(tau_rec), tau_rec, 0.0)
+    try:
+        status = estimate_status(t, tau_c, tau_rec, ydot, est.window_s, est.gamma1_sq, est.gamma2_sq)
+    except ValueError as exc:
+        raise LogError(f"replay: {exc}") from None
+    dt = float((t[-1] - t[0]) / (t.size - 1))
+    out = np.empty((6, t.size))
+    decide(
+        int(cond), status.w_c, ydot, y, psi, window_length(est.window_s, dt), *_arguments(settings, dt), out
+    )
+    frame = pd.DataFrame({"t": t, "y": y, "ydot": ydot, "psi": psi, "tau_c": tau_c})
+    if "theta" in seg:
+        frame["theta"] = seg["theta"].to_numpy(float)
+    frame["state"] = out[0].astype(np.int8)
+    frame["w_c"], frame["w_das"], frame["K"] = status.w_c, out[1], out[2]
+    frame["y_d"], frame["e"], frame["tau_das"], frame["tlc"] = out[3], out[3] - y, out[4], out[5]
+    for name in RECORDED:
+        frame[f"recorded_{name}"] = seg[name].to_numpy(float) if name in seg else np.nan
+    return frame
+
+
+def replay(frame: pd.DataFrame, condition: str, settings: Settings | None = None, source: dict | None = None):
+    """Replay ``condition`` ("none", "gain_tuned", "tlc") open loop on a log in our schema.
+
+    Returns a :class:`ReplayResult`: the recorded ``t, y, ydot, psi, tau_c, theta``, the
+    replayed ``state, w_c, w_das, K, y_d, e, tau_das, tlc`` and ``recorded_state, recorded_K,
+    recorded_y_d, recorded_tau_das`` (NaN where the log has none).
+    """
+    settings = settings or Settings()
+    try:
+        cond = Condition.from_key(condition)
+    except ValueError as exc:
+        raise LogError(f"--condition: {exc}") from None
+    if len(frame) < 2:
+        raise LogError(f"the log has {len(frame)} row(s); replay needs at least 2")
+    key = next((c for c in ("segment", "trial") if c in frame.columns), None)
+    groups = [g for _, g in frame.groupby(key, sort=False)] if key else [frame]
+    parts = []
+    for i, g in enumerate(groups):
+        part = _replay_segment(g, settings, cond)
+        if key:
+            part["segment"] = i
+        parts.append(part)
+    meta = {
+        "version": __version__,
+        "open_loop": True,
+        "note": OPEN_LOOP_NOTE,
+        "condition": cond.key,
+        "settings": settings.with_condition(cond.key).model_dump(mode="json"),
+        "source": source or {},
+    }
+    return ReplayResult(pd.concat(parts, ignore_index=True), meta)

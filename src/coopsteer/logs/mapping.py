@@ -17,9 +17,8 @@ import tomllib
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from coopsteer.config import ConfigError, settings_from_dict
 from coopsteer.sim.log import NAMES, LogError
 
 #: Formats a mapping can name; "auto" picks one from the file name.
@@ -136,13 +135,26 @@ class Mapping(_Strict):
         return kind or ("discrete" if name in DISCRETE_COLUMNS else "continuous")
 
 
+def _describe(err: ValidationError) -> str:
+    """One line naming the first bad key of a mapping and what to do."""
+    first = err.errors()[0]
+    where = ".".join(str(p) for p in first["loc"]) or "mapping"
+    if first["type"] == "extra_forbidden":
+        return f"unknown key '{where}'; remove it or check the spelling (docs/log-format.md lists the keys)"
+    if first["type"] == "missing":
+        return f"missing key '{where}'; add it"
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "value_error":
+        return f"key '{where}': {msg}"
+    return f"key '{where}' = {str(first.get('input'))[:60]!r} is invalid: {msg}"
+
+
 def mapping_from_dict(data: dict, where: str = "mapping") -> Mapping:
     """A validated :class:`Mapping`; any problem is one :class:`LogError` line naming the key."""
     try:
-        return settings_from_dict(data, Mapping)
-    except ConfigError as exc:
-        text = str(exc).replace("setting", "key")
-        raise LogError(f"{where}: {text}") from None
+        return Mapping.model_validate(data)
+    except ValidationError as err:
+        raise LogError(f"{where}: {_describe(err)}") from None
 
 
 def load_mapping(path: str | Path) -> Mapping:

@@ -53,12 +53,19 @@ def _flush(reader, batch: dict, sinks: dict[str, TopicSink]) -> None:
     batch.clear()
 
 
-def _custom_meta(reader) -> dict:
-    for sub in getattr(reader, "readers", []):
-        custom = getattr(sub, "custom_data", None) or {}
-        if META_RECORD in custom:
-            return embedded_meta(custom[META_RECORD])
-    return {}
+def _custom_meta(path: Path) -> dict:
+    """The coopsteer metadata in a ROS 2 bag's ``metadata.yaml`` custom data, or {}."""
+    from ruamel.yaml import YAML, YAMLError
+
+    meta = path / "metadata.yaml"
+    if not meta.is_file():
+        return {}
+    try:
+        info = YAML(typ="safe").load(meta.read_text()) or {}
+    except (YAMLError, OSError, UnicodeDecodeError):
+        return {}
+    custom = (info.get("rosbag2_bagfile_information") or {}).get("custom_data") or {}
+    return embedded_meta(custom.get(META_RECORD))
 
 
 def read_bag(path: Path, mapping: Mapping, fmt: str):
@@ -88,13 +95,13 @@ def read_bag(path: Path, mapping: Mapping, fmt: str):
                 if count % BATCH == 0:
                     _flush(reader, batch, sinks)
             _flush(reader, batch, sinks)
-            meta = _custom_meta(reader)
     except LogError:
         raise
     except errors as exc:
         detail = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
+        ros2 = fmt == "rosbag2"
         raise LogError(
-            f"{path} is not a readable {'ROS 2' if fmt == 'rosbag2' else 'ROS 1'} bag: corrupt or truncated "
-            f"({detail}); re-record or reindex it ('rosbag reindex' / 'ros2 bag reindex')"
+            f"{path} is not a readable {'ROS 2' if ros2 else 'ROS 1'} bag: corrupt or truncated ({detail}); "
+            f"re-record it or repair it with '{'ros2 bag reindex' if ros2 else 'rosbag reindex'}'"
         ) from None
-    return collect(sinks), meta
+    return collect(sinks), _custom_meta(path) if fmt == "rosbag2" else {}

@@ -1,0 +1,56 @@
+"""Open-loop replay: on the closed loop's own log it reproduces the closed loop's decisions."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from coopsteer.cli import app
+from coopsteer.logs.replay import OPEN_LOOP_NOTE, replay
+from coopsteer.sim.log import read_parquet
+
+from .conftest import simulate
+
+
+@pytest.mark.parametrize("condition", ["gain_tuned", "tlc", "none"])
+def test_replay_on_a_1_khz_log_reproduces_the_closed_loop_decisions(condition):
+    frame, _, settings = simulate(condition, log_every=1)
+    got = replay(frame, condition, settings).frame
+    # the closed loop logs the state after the step, replay decides on the row: one sample apart
+    assert np.mean(got["y_d"] == frame["y_d"]) > 0.9995
+    assert np.mean(got["state"] == frame["state"]) > 0.999
+    assert np.abs(got["tau_das"] - frame["tau_das"]).max() < 0.02 * max(frame["tau_das"].abs().max(), 1.0)
+    assert np.median(np.abs(got["K"] - frame["K"])) == 0.0
+    np.testing.assert_array_equal(got["recorded_tau_das"], frame["tau_das"])
+
+
+def test_gain_tuned_replay_on_a_drive_without_assist_meets_state_ii_and_follows_the_driver():
+    frame, _, settings = simulate("none", log_every=10)
+    got = replay(frame, "gain_tuned", settings).frame
+    k0 = settings.assist.k0_nm_per_m
+    assert (got["state"] == 2).any()
+    assert got["K"].min() < settings.assist.delta_sq * k0  # Eq. 13 reached
+    assert got["y_d"].nunique() == 2  # the target switched lane (Eq. 14)
+    assert (frame["tau_das"] == 0).all() and got["tau_das"].abs().max() > 0.1
+
+
+def test_replay_command_writes_the_log_and_a_figure_and_says_open_loop(drive_file, tmp_path):
+    out, png = tmp_path / "replay.parquet", tmp_path / "replay.png"
+    result = CliRunner().invoke(
+        app, ["replay", str(drive_file), "--condition", "tlc", "--out", str(out), "--plot", str(png)]
+    )
+    assert result.exit_code == 0, result.output
+    assert "open-loop" in result.output
+    frame, meta = read_parquet(out)
+    assert meta["open_loop"] is True and meta["note"] == OPEN_LOOP_NOTE and meta["condition"] == "tlc"
+    assert meta["settings"]["assist"]["condition"] == "tlc" and len(meta["source"]["sha256"]) == 64
+    assert (frame["K"] == 0.5).all() and frame["recorded_K"].notna().all()
+    assert png.stat().st_size > 10_000
+
+
+def test_replay_refuses_a_log_without_the_needed_signals():
+    frame = pd.DataFrame({"t": np.arange(10) * 0.01, "y": 0.0, "ydot": 0.0})
+    with pytest.raises(ValueError, match="tau_c"):
+        replay(frame, "gain_tuned")
+    with pytest.raises(ValueError, match="condition"):
+        replay(frame.assign(tau_c=0.0), "lkas")

@@ -10,7 +10,8 @@ import coopsteer.logs
 from coopsteer.cli import app
 from coopsteer.logs import export_log
 
-from .foreign import FOREIGN_MAP, foreign_mcap, stamp, write_json_mcap
+from ..test_cli import assert_user_error
+from .foreign import BAG_MAP, FOREIGN_MAP, foreign_mcap, ros_bag, stamp, write_json_mcap
 
 runner = CliRunner()
 
@@ -19,15 +20,10 @@ def refused(tmp_path, log, mapping_text, *words, command="import"):
     (tmp_path / "map.toml").write_text(mapping_text)
     out = tmp_path / "out.parquet"
     result = runner.invoke(app, [command, str(log), "--map", str(tmp_path / "map.toml"), "--out", str(out)])
-    assert result.exit_code == 2, result.output
-    text = result.output.strip()
-    assert text.startswith("coopsteer: ") and "Traceback" not in text, text
-    assert len(text.splitlines()) == 1, text
-    for w in words:
-        assert w in text, (w, text)
+    assert_user_error(result, *words)
     assert not out.exists()
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
-    return text
+    return result.output.strip()
 
 
 @pytest.fixture(scope="module")
@@ -56,14 +52,8 @@ WHEEL_ONLY = "\n".join(
 
 
 def test_a_topic_not_in_the_log(tmp_path, rig):
-    refused(
-        tmp_path,
-        rig,
-        FOREIGN_MAP.replace('"/loc/lateral"', '"/loc/lat"'),
-        "'/loc/lat'",
-        "/rig/wheel",
-        "topic",
-    )
+    lost = FOREIGN_MAP.replace('"/loc/lateral"', '"/loc/lat"')
+    refused(tmp_path, rig, lost, "'/loc/lat'", "/rig/wheel", "topic")
 
 
 def test_a_field_not_in_the_messages(tmp_path, rig):
@@ -117,8 +107,6 @@ def test_a_truncated_ros2_bag(drive, tmp_path):
 
 
 def test_a_truncated_ros1_bag(drive, tmp_path):
-    from .foreign import BAG_MAP, ros_bag
-
     bag = ros_bag(drive[0].iloc[:300], tmp_path / "drive.bag", 1)
     bag.write_bytes(bag.read_bytes()[:3000])
     text = "\n".join(
@@ -129,13 +117,8 @@ def test_a_truncated_ros1_bag(drive, tmp_path):
 
 
 def test_a_mapping_with_an_unknown_key(tmp_path, rig):
-    refused(
-        tmp_path,
-        rig,
-        FOREIGN_MAP.replace("scale = -1.0", "scael = -1.0"),
-        "unknown key",
-        "signals.tau_c.scael",
-    )
+    typo = FOREIGN_MAP.replace("scale = -1.0", "scael = -1.0")
+    refused(tmp_path, rig, typo, "unknown key", "signals.tau_c.scael")
     refused(tmp_path, rig, "[tiem]\n" + FOREIGN_MAP, "unknown key", "tiem")
     refused(tmp_path, rig, FOREIGN_MAP.replace("[signals.y]", "[signals.lateral]"), "'lateral'", "log schema")
 

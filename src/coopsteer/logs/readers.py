@@ -13,6 +13,7 @@ SI units. Checking and aligning the stamps is :mod:`coopsteer.logs.align`'s job.
 from __future__ import annotations
 
 import json
+import operator
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -145,14 +146,29 @@ class TopicSink:
                     ) from None
             raise
 
+    def _columns(self, msgs: list) -> dict[str, np.ndarray]:
+        """Float values of every mapped field; top-level fields of dicts (JSON) in one pass."""
+        names = list(self.specs)
+        keys = [self.specs[n].field for n in names]
+        if isinstance(msgs[0], dict) and all(k.isidentifier() for k in keys):
+            try:
+                rows = list(map(operator.itemgetter(*keys), msgs))
+                table = np.array(rows, dtype=float).reshape(len(msgs), len(keys))
+                return {n: table[:, i] for i, n in enumerate(names)}
+            except (KeyError, TypeError, ValueError):
+                pass  # the field-by-field path below names the message at fault
+        out = {}
+        for name, get in self.getters.items():
+            raw = self._pick(msgs, get, self.specs[name].field, f"signals.{name}.field")
+            out[name] = to_floats(raw, self.where(name), "message", self.count)
+        return out
+
     def add(self, msgs: list, log_times: list[int], publish_times: list[int]) -> None:
         """Append one batch of decoded messages and their record times [ns]."""
         if not msgs:
             return
-        for name, get in self.getters.items():
-            raw = self._pick(msgs, get, self.specs[name].field, f"signals.{name}.field")
+        for name, vals in self._columns(msgs).items():
             spec = self.specs[name]
-            vals = to_floats(raw, self.where(name), "message", self.count)
             self.values[name].append(
                 vals * spec.scale + spec.offset if spec.scale != 1 or spec.offset else vals
             )

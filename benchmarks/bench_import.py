@@ -1,0 +1,155 @@
+"""Import of a 1-hour 1 kHz MCAP log (3.6 M samples, 6 signals): wall time and peak memory.
+
+Targets (issue: logs in and out): under 20 s and under 1 GB. Run by hand, figures in
+docs/performance.md::
+
+    .venv/bin/python benchmarks/bench_import.py                    # 1 h at 1 kHz, one 6-field topic
+    .venv/bin/python benchmarks/bench_import.py --layout coopsteer # our own export: 2 topics, 26 columns
+
+The log is written first (not timed against the target): a rig's 1 kHz topic ``/rig/state`` of
+JSON messages with six fields, zstd chunks of 1 MiB, as a data-acquisition loop writes one
+message per tick. The import then runs in a fresh process (``coopsteer import`` through the
+library), so its peak resident memory (``getrusage``) is its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+MAPPING = """
+[time]
+source = "log_time"
+[signals.theta]
+topic = "/rig/state"
+field = "angle"
+[signals.theta_dot]
+topic = "/rig/state"
+field = "angular_speed"
+[signals.tau_c]
+topic = "/rig/state"
+field = "torque"
+[signals.tau_das]
+topic = "/rig/state"
+field = "assist_torque"
+[signals.y]
+topic = "/rig/state"
+field = "lateral"
+[signals.ydot]
+topic = "/rig/state"
+field = "lateral_velocity"
+"""
+FIELDS = ("angle", "angular_speed", "torque", "assist_torque", "lateral", "lateral_velocity")
+
+
+def drive(n: int, rate_hz: float) -> dict[str, np.ndarray]:
+    """Smooth signals with sensor noise, one sample per tick."""
+    rng = np.random.default_rng(1)
+    t = np.arange(n) / rate_hz
+    y = -1.5 + 1.5 * np.cos(2 * np.pi * t / 60.0)
+    return {
+        "t": t,
+        "angle": 0.1 * np.sin(2 * np.pi * t / 7.0) + 1e-3 * rng.standard_normal(n),
+        "angular_speed": 0.09 * np.cos(2 * np.pi * t / 7.0) + 1e-3 * rng.standard_normal(n),
+        "torque": 0.5 * np.sin(2 * np.pi * t / 5.0) + 0.05 * rng.standard_normal(n),
+        "assist_torque": 0.3 * np.cos(2 * np.pi * t / 5.0),
+        "lateral": y,
+        "lateral_velocity": np.gradient(y, t),
+    }
+
+
+def write_rig_log(path: Path, n: int, rate_hz: float) -> None:
+    from mcap.writer import CompressionType, Writer
+
+    sig = drive(n, rate_hz)
+    stamps = np.round(sig["t"] * 1e9).astype(np.int64).tolist()
+    columns = [sig[f].tolist() for f in FIELDS]
+    with open(path, "wb") as f:
+        w = Writer(f, chunk_size=1 << 20, compression=CompressionType.ZSTD)
+        w.start()
+        sid = w.register_schema("rig.State", "jsonschema", b'{"type": "object"}')
+        cid = w.register_channel("/rig/state", "json", sid)
+        for i, row in enumerate(zip(*columns, strict=True)):
+            w.add_message(cid, stamps[i], json.dumps(dict(zip(FIELDS, row, strict=True))).encode(), stamps[i])
+        w.finish()
+
+
+def write_own_log(path: Path, n: int, rate_hz: float) -> None:
+    import pandas as pd
+
+    from coopsteer.logs import export_log
+    from coopsteer.sim.log import NAMES
+
+    sig = drive(n, rate_hz)
+    frame = pd.DataFrame({name: np.zeros(n) for name in NAMES})
+    frame["t"], frame["theta"], frame["tau_c"], frame["y"] = (
+        sig["t"],
+        sig["angle"],
+        sig["torque"],
+        sig["lateral"],
+    )
+    for name in ("state", "maneuver", "collision"):
+        frame[name] = np.ones(n, dtype=np.int8)
+    export_log(frame, {}, path, "mcap")
+
+
+def child(log: Path, mapping: Path | None, out: Path) -> None:
+    """Import in this process and print the wall time and peak RSS as JSON."""
+    start = time.perf_counter()
+    from coopsteer.logs import import_log
+
+    imported = import_log(log, mapping)
+    imported.save(out)
+    elapsed = time.perf_counter() - start
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+    print(json.dumps({"seconds": elapsed, "peak_rss_mb": peak_mb, "rows": len(imported.frame)}))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--hours", type=float, default=1.0)
+    ap.add_argument("--rate", type=float, default=1000.0, help="sample rate [Hz]")
+    ap.add_argument("--layout", choices=("rig", "coopsteer"), default="rig")
+    ap.add_argument("--child", nargs=3, metavar=("LOG", "MAP", "OUT"), help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        log, mapping, out = args.child
+        return child(Path(log), Path(mapping) if mapping != "-" else None, Path(out))
+    n = int(round(args.hours * 3600 * args.rate))
+    with tempfile.TemporaryDirectory() as tmp:
+        log, mapping, out = Path(tmp) / "drive.mcap", Path(tmp) / "map.toml", Path(tmp) / "drive.parquet"
+        mapping.write_text(MAPPING)
+        t0 = time.perf_counter()
+        (write_rig_log if args.layout == "rig" else write_own_log)(log, n, args.rate)
+        size_mb = log.stat().st_size / 2**20
+        print(
+            f"wrote {n:,} samples ({args.layout} layout) in {time.perf_counter() - t0:.1f} s: "
+            f"{size_mb:.0f} MiB"
+        )
+        cmd = [
+            sys.executable,
+            __file__,
+            "--child",
+            str(log),
+            str(mapping) if args.layout == "rig" else "-",
+            str(out),
+        ]
+        result = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    ok = result["seconds"] < 20 and result["peak_rss_mb"] < 1024
+    print(
+        f"import: {result['rows']:,} rows in {result['seconds']:.1f} s, "
+        f"peak RSS {result['peak_rss_mb']:.0f} MiB "
+        f"({result['seconds'] / n * 1e6:.2f} us per sample) -> {'within' if ok else 'OUTSIDE'} 20 s / 1 GB"
+    )
+
+
+if __name__ == "__main__":
+    main()

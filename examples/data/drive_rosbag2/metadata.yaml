@@ -1,0 +1,85 @@
+rosbag2_bagfile_information:
+  compression_format: ''
+  compression_mode: ''
+  custom_data:
+    coopsteer: '{"version": "0.1.0", "seed": 2015, "scenario": "A", "condition": "gain_tuned",
+      "participant": "P01", "participant_params": {"id": "P01", "preview_s": 1.0538563404129484,
+      "delay_s": 0.17866263574243282, "steer_gain": 0.71778162260467, "ff_gain": 1.0035195835471173,
+      "integral_s": 13.220298222243471, "wander_m": 0.4248886807748813, "tolerance_m":
+      0.33644066456556204, "wander_tau_s": 4.724076786538533, "activation_s": 0.10934366906469724,
+      "k_arm_nm_per_rad": 3.750718508301142, "lc_stiffening": 7.925584794682598, "sat_comp":
+      1.0659726861844412, "motor_noise_nm": 0.07193400483774756, "motor_noise_tau_s":
+      0.15, "arm_inertia_kgm2": 0.06223450041916911, "arm_damping_nms_per_rad": 0.494552273878802,
+      "lc_duration_s": 4.2599917760308115, "start_gap_m": 55.47630693810843, "start_ttc_s":
+      6.99742260529046, "return_gap_m": 18.91244745020967, "ahead_clear_m": 67.431056135718},
+      "settings": {"vehicle": {"speed_kph": 60.0, "mass_kg": 1800.0, "yaw_inertia_kgm2":
+      3800.0, "lf_m": 1.4, "lr_m": 1.65, "cf_n_per_rad": 120000.0, "cr_n_per_rad":
+      150000.0, "steering_ratio": 14.0, "trail_m": 0.04, "feel_factor": 0.35, "viscosity_nms_per_rad":
+      0.3, "tyre": "linear", "friction_coefficient": 0.9}, "steering": {"wheel_inertia_kgm2":
+      0.05, "wheel_damping_nms_per_rad": 0.3}, "road": {"lane_width_m": 3.0, "n_lanes":
+      2, "traffic_side": "left"}, "estimator": {"window_s": 0.5, "gamma1_sq": 0.2,
+      "gamma2_sq": 0.1, "tau_c_noise_nm": 0.0, "ydot_noise_mps": 0.0}, "assist": {"condition":
+      "gain_tuned", "k0_nm_per_m": 0.5, "a": 10.0, "b": 0.4, "gain_form": "smooth",
+      "lag_s": 0.15, "preview_time_s": 1.3, "delta_sq": 0.3, "tlc_threshold_s": 1.5,
+      "max_torque_nm": 3.0}, "sim": {"dt_s": 0.001, "log_every": 10, "driver_rate_hz":
+      100.0, "traffic_rate_hz": 20.0}, "driver": {"preview_s": {"mean": 1.2, "sd":
+      0.1, "low": 0.8, "high": 2.0}, "delay_s": {"mean": 0.2, "sd": 0.02, "low": 0.1,
+      "high": 0.35}, "steer_gain": {"mean": 0.6, "sd": 0.1, "low": 0.2, "high": 1.2},
+      "ff_gain": {"mean": 1.0, "sd": 0.05, "low": 0.0, "high": 1.5}, "integral_s":
+      {"mean": 15.0, "sd": 3.0, "low": 3.0, "high": 60.0}, "wander_m": {"mean": 0.25,
+      "sd": 0.08, "low": 0.0, "high": 0.8}, "tolerance_m": {"mean": 0.3, "sd": 0.1,
+      "low": 0.0, "high": 1.0}, "wander_tau_s": {"mean": 4.0, "sd": 1.0, "low": 1.0,
+      "high": 10.0}, "activation_s": {"mean": 0.1, "sd": 0.01, "low": 0.05, "high":
+      0.2}, "k_arm_nm_per_rad": {"mean": 4.0, "sd": 1.0, "low": 1.0, "high": 15.0},
+      "lc_stiffening": {"mean": 8.0, "sd": 1.5, "low": 1.0, "high": 20.0}, "sat_comp":
+      {"mean": 0.9, "sd": 0.1, "low": 0.3, "high": 1.3}, "motor_noise_nm": {"mean":
+      0.2, "sd": 0.06, "low": 0.0, "high": 0.6}, "motor_noise_tau_s": {"mean": 0.15,
+      "sd": 0.0, "low": 0.15, "high": 0.15}, "arm_inertia_kgm2": {"mean": 0.06, "sd":
+      0.01, "low": 0.01, "high": 0.2}, "arm_damping_nms_per_rad": {"mean": 0.5, "sd":
+      0.1, "low": 0.05, "high": 2.0}, "lc_duration_s": {"mean": 4.0, "sd": 0.35, "low":
+      3.0, "high": 7.0}, "start_gap_m": {"mean": 45.0, "sd": 8.0, "low": 20.0, "high":
+      75.0}, "start_ttc_s": {"mean": 7.0, "sd": 1.0, "low": 3.0, "high": 15.0}, "return_gap_m":
+      {"mean": 20.0, "sd": 5.0, "low": 8.0, "high": 40.0}, "ahead_clear_m": {"mean":
+      60.0, "sd": 5.0, "low": 30.0, "high": 80.0}}}, "scenario_def": {"name": "A",
+      "description": "three OVs at 50 km/h, 130 m apart; one OV per overtaking, three
+      overtakings", "visibility_m": 80.0, "settle_s": 10.0, "max_duration_s": 400.0,
+      "vehicle": [{"id": "OV1", "x_m": 110.0, "speed_kph": 50.0, "lane": 0, "length_m":
+      4.8, "beside_host": null, "min_gap_m": 12.0}, {"id": "OV2", "x_m": 240.0, "speed_kph":
+      50.0, "lane": 0, "length_m": 4.8, "beside_host": null, "min_gap_m": 12.0}, {"id":
+      "OV3", "x_m": 370.0, "speed_kph": 50.0, "lane": 0, "length_m": 4.8, "beside_host":
+      null, "min_gap_m": 12.0}]}, "completed": true, "duration_s": 154.501, "collisions":
+      0, "lane_changes": 6, "steps": 154501, "example": "first 60 s at 25 Hz"}'
+  duration:
+    nanoseconds: 60000000000
+  files:
+  - duration:
+      nanoseconds: 60000000000
+    message_count: 3002
+    path: drive_rosbag2.db3
+    starting_time:
+      nanoseconds_since_epoch: 0
+  message_count: 3002
+  relative_file_paths:
+  - drive_rosbag2.db3
+  ros_distro: rosbags
+  starting_time:
+    nanoseconds_since_epoch: 0
+  storage_identifier: sqlite3
+  topics_with_message_count:
+  - message_count: 1501
+    topic_metadata:
+      name: /coopsteer/steering_wheel
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: coopsteer_msgs/msg/VehicleSteeringWheel
+      type_description_hash: 
+        RIHS01_d5d6287a679403f5dadd2aa343df7386ef864eb9c7782177bcd2415e5a6083c3
+  - message_count: 1501
+    topic_metadata:
+      name: /coopsteer/status
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: coopsteer_msgs/msg/CooperativeStatus
+      type_description_hash: 
+        RIHS01_1f22d1debc7f0198c9ec1846da576f953cd0c18428e045ae755d75e868a0391d
+  version: 9

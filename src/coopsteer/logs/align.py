@@ -47,12 +47,19 @@ class Aligned:
 def relative_stamps(signals: dict[str, RawSignal]) -> tuple[float, dict[str, np.ndarray]]:
     """Every signal's stamps in seconds from the earliest first stamp; that origin in source seconds."""
     stamps = {n: s.stamps for n, s in signals.items()}
-    if all(a.dtype.kind in "iu" for a in stamps.values()):
-        origin = min(int(a[0]) for a in stamps.values())
-        return origin / 1e9, {n: (a - origin) / 1e9 for n, a in stamps.items()}
-    flt = {n: (a / 1e9 if a.dtype.kind in "iu" else a.astype(float)) for n, a in stamps.items()}
-    origin = min(float(a[0]) for a in flt.values())
-    return origin, {n: a - origin for n, a in flt.items()}
+    ints = all(a.dtype.kind in "iu" for a in stamps.values())
+    firsts = [
+        int(a[0]) if ints else float(a[0]) / (1e9 if a.dtype.kind in "iu" else 1.0) for a in stamps.values()
+    ]
+    origin = min(firsts)
+    shared: dict[int, np.ndarray] = {}  # signals of one topic share one stamps array
+    for a in stamps.values():
+        if id(a) not in shared:
+            if ints:
+                shared[id(a)] = (a - origin) / 1e9
+            else:
+                shared[id(a)] = (a / 1e9 if a.dtype.kind in "iu" else a.astype(float)) - origin
+    return (origin / 1e9 if ints else origin), {n: shared[id(a)] for n, a in stamps.items()}
 
 
 def check_order(sig: RawSignal, ts: np.ndarray) -> None:
@@ -100,8 +107,22 @@ def _grid(rel: dict[str, np.ndarray], spec: AlignSpec, signals: dict[str, RawSig
     return np.arange(n) * dt, start, dt, medians
 
 
-def resample(ts: np.ndarray, vs: np.ndarray, grid: np.ndarray, dt: float, discrete: bool):
-    """Values on ``grid`` and, per grid point, the step [s] between the samples around it (0 if on one)."""
+def resample(
+    ts: np.ndarray, vs: np.ndarray, grid: np.ndarray, dt: float, discrete: bool, block: int = 1 << 20
+):
+    """Values on ``grid`` and, per grid point, the step [s] between the samples around it (0 if on one).
+
+    Computed ``block`` grid points at a time, so the temporaries stay small for long logs.
+    """
+    values, steps = np.empty(grid.size), np.empty(grid.size)
+    for a in range(0, grid.size, block):
+        values[a : a + block], steps[a : a + block] = _resample_block(
+            ts, vs, grid[a : a + block], dt, discrete
+        )
+    return values, steps
+
+
+def _resample_block(ts: np.ndarray, vs: np.ndarray, grid: np.ndarray, dt: float, discrete: bool):
     tol = SNAP * dt
     j = np.searchsorted(ts, grid + tol, side="right") - 1
     nxt = np.minimum(j + 1, ts.size - 1)

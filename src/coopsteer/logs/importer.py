@@ -15,12 +15,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 from coopsteer import __version__
 from coopsteer.logs.align import align, derive_ydot
 from coopsteer.logs.mapping import Mapping, load_mapping, own_mapping
 from coopsteer.logs.readers import read_source
-from coopsteer.sim.log import COLUMNS, NAMES, LogError, read_log, write_parquet
+from coopsteer.sim.log import COLUMNS, NAMES, LogError, read_log, write_table
 
 
 @dataclass
@@ -31,8 +32,13 @@ class ImportedLog:
     meta: dict
 
     def save(self, path: str | Path) -> Path:
-        """Write it as a trial log (Parquet, atomically)."""
-        return write_parquet(self.frame, path, self.meta)
+        """Write it as a trial log (Parquet, atomically), the columns passed to Arrow without copies."""
+        arrays: dict[int, pa.Array] = {}
+        columns = {}
+        for name in self.frame.columns:
+            values = self.frame[name].to_numpy()
+            columns[name] = arrays.setdefault(id(values), pa.array(values))
+        return write_table(pa.table(columns), path, self.meta)
 
 
 def file_hash(path: Path) -> str:

@@ -154,7 +154,7 @@ class TopicSink:
             try:
                 rows = list(map(operator.itemgetter(*keys), msgs))
                 table = np.array(rows, dtype=float).reshape(len(msgs), len(keys))
-                return {n: table[:, i] for i, n in enumerate(names)}
+                return {n: np.ascontiguousarray(table[:, i]) for i, n in enumerate(names)}
             except (KeyError, TypeError, ValueError):
                 pass  # the field-by-field path below names the message at fault
         out = {}
@@ -185,11 +185,15 @@ class TopicSink:
         self.count += len(msgs)
 
     def signals(self) -> dict[str, RawSignal]:
+        """The collected signals (the batches are released as they are joined)."""
         stamps = np.concatenate(self.stamps) if self.stamps else np.empty(0)
-        return {
-            n: RawSignal(n, self.where(n), stamps, np.concatenate(self.values[n]) if self.stamps else stamps)
-            for n in self.specs
-        }
+        self.stamps = []
+        out = {}
+        for n in self.specs:
+            parts = self.values.pop(n, [])
+            out[n] = RawSignal(n, self.where(n), stamps, np.concatenate(parts) if parts else stamps)
+            del parts
+        return out
 
 
 def sinks_for(mapping: Mapping) -> dict[str, TopicSink]:

@@ -74,9 +74,13 @@ def write_parquet(frame: pd.DataFrame, path: str | os.PathLike, meta: dict) -> P
 
     An interrupted write therefore never leaves a half-written file under ``path``.
     """
+    return write_table(pa.Table.from_pandas(frame, preserve_index=False), path, meta)
+
+
+def write_table(table: pa.Table, path: str | os.PathLike, meta: dict) -> Path:
+    """Write an Arrow table of log columns atomically, as :func:`write_parquet` does a frame."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    table = pa.Table.from_pandas(frame, preserve_index=False)
     existing = table.schema.metadata or {}
     table = table.replace_schema_metadata({**existing, METADATA_KEY: json.dumps(meta, default=str).encode()})
     floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]

@@ -78,6 +78,7 @@ def run(
         Path | None, typer.Option(help="figure of the Fig. 5-style time course (.png, .pdf, .svg)")
     ] = None,
     config: ConfigOpt = None,
+    format_: Annotated[str, typer.Option("--format", help="log format: parquet or mcap")] = "parquet",
 ):
     """Simulate one trial and write its log (and optionally its figure)."""
     from rich.console import Console
@@ -90,14 +91,21 @@ def run(
         raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
     if participant < 1:
         raise UserError(f"--participant {participant} must be 1 or more")
-    check_file(out, (".parquet",))
+    if format_ not in ("parquet", "mcap"):
+        raise UserError(f"--format {format_!r} is not a log format; use parquet or mcap")
+    check_file(out, (f".{format_}",))
     if plot is not None:
         check_file(plot, FIGURE_SUFFIXES, "--plot")
     settings = settings_from(config)
     console = Console(stderr=True)
     with console.status("compiling and simulating (the first run compiles, later ones are cached)"):
         result = simulate_one(settings, scenario, condition, participant, seed)
-    result.save(out)
+    if format_ == "mcap":
+        from coopsteer.logs import export_log
+
+        export_log(result.to_pandas(), result.meta, out, "mcap")
+    else:
+        result.save(out)
     if plot is not None:
         result.plot(plot)
     m = result.meta
@@ -154,14 +162,22 @@ def metrics(
     keep_going: Annotated[
         bool, typer.Option(help="score the good logs, list the bad ones, exit 2 at the end")
     ] = False,
+    map_: Annotated[Path | None, typer.Option("--map", help="mapping TOML for foreign logs")] = None,
 ):
     """Segment and score your own logs with the paper's metrics (one row per log)."""
-    from coopsteer.analysis.own_logs import score_files
+    from coopsteer.analysis.own_logs import read_own_log, score_files
     from coopsteer.results import check_file, write_text_atomic
+
+    def reader(path):  # our own logs as they are; anything else through coopsteer.logs (and --map)
+        if map_ is None and Path(path).suffix.lower() in (".parquet", ".csv"):
+            return read_own_log(path)
+        from coopsteer.logs import read_any
+
+        return read_any(path, map_)
 
     if out is not None:
         check_file(out, (".csv",))
-    scored = score_files(logs, lane_width, traffic_side, resample, time_unit, keep_going)
+    scored = score_files(logs, lane_width, traffic_side, resample, time_unit, keep_going, reader)
     for line in scored.warnings:
         typer.echo(f"coopsteer: warning: {line}", err=True)
     if not scored.table.empty:
@@ -289,6 +305,13 @@ def population(
     typer.echo(f"{len(table)} participants -> {(out / 'participants.csv').resolve()}")
 
 
+def _register_logs() -> None:
+    """Add ``import``, ``export`` and ``replay`` (foreign logs in and out)."""
+    from coopsteer.logs.commands import register
+
+    register(app)
+
+
 def _register_realtime() -> None:
     """Add ``drive`` and ``wheel``; a broken import of the real-time layer is an error, not a lost command."""
     from coopsteer.realtime.commands import drive, wheel_app
@@ -298,6 +321,7 @@ def _register_realtime() -> None:
 
 
 _register_realtime()
+_register_logs()
 
 
 def main() -> None:  # pragma: no cover - console entry

@@ -18,7 +18,7 @@ from coopsteer.realtime.devices.can_rig import (
     encode_torque,
 )
 from coopsteer.realtime.devices.simulated import SimulatedWheel
-from coopsteer.realtime.loop import run_drive
+from coopsteer.realtime.loop import DriveHooks, DriveSpec, run_drive
 from coopsteer.realtime.safety import DEVICE_LOST
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.params import MEASURED_WHEEL
@@ -63,8 +63,7 @@ def test_a_drive_with_the_torque_sensor(tmp_path, rig, make_trial, can_cfg):
             make_trial(MEASURED_WHEEL, duration_s=1.0),
             dev,
             rig,
-            tmp_path / "s.arrows",
-            tmp_path / "c.parquet",
+            DriveSpec(tmp_path / "s.arrows", tmp_path / "c.parquet"),
         )
     finally:
         dev.close()
@@ -94,10 +93,8 @@ def test_a_lost_rig_or_its_emergency_stop(tmp_path, rig, make_trial, can_cfg, ho
             make_trial(MEASURED_WHEEL, duration_s=1.5),
             dev,
             rig,
-            tmp_path / "s.arrows",
-            tmp_path / "c.parquet",
-            tmp_path / "f.parquet",
-            on_start=lambda loop: threading.Timer(0.4, trigger).start(),
+            DriveSpec(tmp_path / "s.arrows", tmp_path / "c.parquet", tmp_path / "f.parquet"),
+            hooks=DriveHooks(on_start=lambda loop: threading.Timer(0.4, trigger).start()),
         )
         dev.close()
     finally:

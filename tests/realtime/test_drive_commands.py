@@ -22,7 +22,7 @@ def cli():
 @pytest.fixture
 def patient(tmp_path):
     path = tmp_path / "patient.toml"
-    path.write_text("[loop]\nstall_limit_ms = 250.0\n[can]\ntimeout_ms = 250.0\n")
+    path.write_text("[loop]\nstall_limit_ms = 250.0\nfloor_s = 0.2\n[can]\ntimeout_ms = 250.0\n")
     return path
 
 

@@ -4,12 +4,14 @@ order, the folder layout of `coopsteer study`, resuming after a fault, the repor
 import json
 import sys
 import types
+from dataclasses import replace
 
 import pytest
 
 from coopsteer.config import ConfigError, Settings
 from coopsteer.realtime.config import rig_from_dict
 from coopsteer.realtime.devices.virtual import VirtualDevice
+from coopsteer.realtime.loop import DriveHooks
 from coopsteer.realtime.session import Session, SessionPlan, SessionStopped, build_outputs_if_available
 from coopsteer.scenario.traffic import load_scenario
 from coopsteer.sim.log import read_parquet
@@ -32,17 +34,24 @@ def plan(tmp_path):
     path.write_text(TINY)
     rig = rig_from_dict(
         {
-            "loop": {"stall_limit_ms": 250.0},
+            "loop": {"stall_limit_ms": 250.0, "floor_s": 0.0},
             "protocol": {"familiarisation_s": 0.2, "practice_lane_changes": 10, "max_practice_drives": 1},
         }
     )
     return SessionPlan(Settings(), rig, load_scenario(path), "virtual", participant="P02", seed=11)
 
 
+def session(plan, out, device, resume=False, on_start=None, echo=lambda *a: None, **kw):
+    """A :class:`Session` of ``plan`` into ``out``."""
+    return Session(
+        replace(plan, out=out, resume=resume), device, hooks=DriveHooks(on_start=on_start), echo=echo, **kw
+    )
+
+
 def test_a_whole_session_writes_the_study_layout(tmp_path, plan):
     out = tmp_path / "out"
     lines = []
-    Session(plan, out, VirtualDevice(), echo=lines.append).run()
+    session(plan, out, VirtualDevice(), echo=lines.append).run()
     order = condition_order("P02", "T", 11)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["participant"] == "P02" and manifest["order"] == list(order)
@@ -78,7 +87,7 @@ def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, fault
         dev.ticks, dev.at, dev.action = 0, (150 if drives["n"] == 2 else 10**9), "raise"
 
     with pytest.raises(SessionStopped, match="injected"):
-        Session(plan, out, dev, on_start=second_drive_fails, echo=lambda *a: None).run()
+        session(plan, out, dev, on_start=second_drive_fails, echo=lambda *a: None).run()
     assert (out / "logs" / log_name("T", "P02", order[0])).exists()
     assert not (out / "logs" / log_name("T", "P02", order[1])).exists()
     [aborted] = list((out / "aborted").iterdir())  # the faulted measured drive is kept
@@ -86,8 +95,8 @@ def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, fault
     assert read_parquet(aborted)[1]["fault"]["kind"] == "exception"
     assert json.loads((out / "manifest.json").read_text())["status"] == "stopped"
     with pytest.raises(ConfigError, match="--resume"):
-        Session(plan, out, VirtualDevice())
-    Session(plan, out, VirtualDevice(), resume=True, echo=lambda *a: None).run()
+        session(plan, out, VirtualDevice())
+    session(plan, out, VirtualDevice(), resume=True, echo=lambda *a: None).run()
     assert sorted(p.name for p in (out / "logs").iterdir()) == sorted(log_name("T", "P02", c) for c in order)
     assert aborted.exists()
     manifest = json.loads((out / "manifest.json").read_text())
@@ -99,10 +108,10 @@ def test_another_session_in_the_same_folder_is_refused(tmp_path, plan):
     plan.rig = rig_from_dict(
         {**plan.rig.model_dump(), "protocol": {"familiarisation_s": 0.0, "practice_lane_changes": 0}}
     )
-    Session(plan, out, VirtualDevice(), echo=lambda *a: None).run()
+    session(plan, out, VirtualDevice(), echo=lambda *a: None).run()
     plan.participant = "P03"
     with pytest.raises(ConfigError, match="another session"):
-        Session(plan, out, VirtualDevice(), resume=True)
+        session(plan, out, VirtualDevice(), resume=True)
 
 
 def test_a_folder_with_an_unreadable_manifest_is_refused_and_left_as_it_is(tmp_path, plan):
@@ -110,14 +119,14 @@ def test_a_folder_with_an_unreadable_manifest_is_refused_and_left_as_it_is(tmp_p
     out.mkdir()
     (out / "manifest.json").write_text("{not json")
     with pytest.raises(ConfigError, match="manifest.json is not valid JSON"):
-        Session(plan, out, VirtualDevice(), resume=True)
+        session(plan, out, VirtualDevice(), resume=True)
     assert (out / "manifest.json").read_text() == "{not json"
 
 
 def test_a_free_drive_uses_the_same_layout(tmp_path, plan):
     plan.participant, plan.condition, plan.duration_s = None, "tlc", 0.2
     out = tmp_path / "free"
-    Session(plan, out, VirtualDevice(), echo=lambda *a: None).run()
+    session(plan, out, VirtualDevice(), echo=lambda *a: None).run()
     frame, meta = read_parquet(out / "logs" / log_name("T", "free", "tlc"))
     assert meta["kind"] == "free" and meta["condition"] == "tlc" and len(frame) == 21
     assert json.loads((out / "manifest.json").read_text())["kind"] == "realtime-free-drive"

@@ -6,6 +6,7 @@ import pytest
 from coopsteer.config import Settings
 from coopsteer.driver.population import sample
 from coopsteer.realtime.config import ViewConfig
+from coopsteer.realtime.record import trial_constants
 from coopsteer.realtime.view import ASPHALT, MARKER, VEHICLE_COLOURS, View
 from coopsteer.scenario.traffic import load_scenario
 from coopsteer.sim.run import Trial
@@ -14,7 +15,7 @@ from coopsteer.sim.run import Trial
 @pytest.fixture
 def scene():
     trial = Trial(Settings(), sample(1, 1)[0], load_scenario("A"), 1)
-    s, p = trial.state[0], trial.params[0]
+    s, p = trial.state[0], trial_constants(trial)
     s["x"] = 60.0  # t = 0: OV1 is 50 m ahead (in sight), OV2 180 m (out of sight: 80 m)
     return trial, s, p
 

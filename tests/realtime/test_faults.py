@@ -6,16 +6,15 @@ import numpy as np
 import pytest
 
 from coopsteer.realtime.config import rig_from_dict
-from coopsteer.realtime.loop import run_drive
+from coopsteer.realtime.loop import DriveHooks, DriveSpec, run_drive
 from coopsteer.realtime.safety import DEVICE_LOST, EXCEPTION, STALL, STOP_KEY, WINDOW_CLOSED
 from coopsteer.sim.log import read_parquet
 
 
-def drive(tmp_path, make_trial, device, rig, duration_s=1.5, **kw):
+def drive(tmp_path, make_trial, device, rig, duration_s=1.5, on_start=None, view=None):
     trial = make_trial(duration_s=duration_s)
-    return run_drive(
-        trial, device, rig, tmp_path / "x.arrows", tmp_path / "ok.parquet", tmp_path / "fault.parquet", **kw
-    )
+    spec = DriveSpec(tmp_path / "x.arrows", tmp_path / "ok.parquet", tmp_path / "fault.parquet")
+    return run_drive(trial, device, rig, spec, view=view, hooks=DriveHooks(on_start=on_start))
 
 
 def check_stopped_with_zero_torque(result, device, kind, fault_tick):

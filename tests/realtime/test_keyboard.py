@@ -6,7 +6,7 @@ import pytest
 
 from coopsteer.realtime.config import KeyboardConfig, ViewConfig
 from coopsteer.realtime.devices.keyboard import KeyboardDevice
-from coopsteer.realtime.loop import run_drive
+from coopsteer.realtime.loop import DriveHooks, DriveSpec, run_drive
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.params import HAND_TORQUE, initial_state
 
@@ -62,10 +62,11 @@ def test_holding_left_in_the_window_steers_the_simulated_wheel_left(tmp_path, ri
             make_trial(HAND_TORQUE, duration_s=1.0, condition="none"),
             dev,
             rig,
-            tmp_path / "s.arrows",
-            tmp_path / "k.parquet",
+            DriveSpec(tmp_path / "s.arrows", tmp_path / "k.parquet"),
             view=view,
-            on_start=lambda loop: threading.Timer(0.1, events.key, (events.sdl.SDLK_LEFT,)).start(),
+            hooks=DriveHooks(
+                on_start=lambda loop: threading.Timer(0.1, events.key, (events.sdl.SDLK_LEFT,)).start()
+            ),
         )
     finally:
         view.close()

@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 
 from coopsteer.realtime.devices.virtual import VirtualDevice
-from coopsteer.realtime.loop import DURATION, run_drive
+from coopsteer.realtime.loop import DURATION, DriveSpec, run_drive
 from coopsteer.sim.log import COLUMNS, read_parquet
 from coopsteer.sim.run import run_trial
 
 
 def test_virtual_drive_equals_the_offline_simulation(tmp_path, rig, make_trial):
     trial = make_trial(duration_s=1.0)
-    result = run_drive(trial, VirtualDevice(), rig, tmp_path / "s.arrows", tmp_path / "rt.parquet")
+    result = run_drive(trial, VirtualDevice(), rig, DriveSpec(tmp_path / "s.arrows", tmp_path / "rt.parquet"))
     assert result.fault is None and result.end_reason == DURATION
     online, meta = read_parquet(result.path)
     offline = run_trial(make_trial(duration_s=1.0)).to_pandas()
@@ -40,7 +40,7 @@ def test_a_drive_ends_when_the_scenario_is_done(tmp_path, rig, make_trial):
     # an empty road with a short settle time: the step marks the trial done after 0.3 s
     trial.traffic = trial.traffic[:0]
     trial.params[0]["settle_s"] = 0.3
-    result = run_drive(trial, VirtualDevice(), rig, tmp_path / "s.arrows", tmp_path / "x.parquet")
+    result = run_drive(trial, VirtualDevice(), rig, DriveSpec(tmp_path / "s.arrows", tmp_path / "x.parquet"))
     assert result.end_reason == "done" and result.completed
     assert result.meta["duration_s"] == pytest.approx(0.3, abs=0.02)
 
@@ -54,7 +54,7 @@ def test_the_loop_computes_and_limits_the_motor_command(tmp_path, make_trial):
     dev = VirtualDevice(keep_commands=True)
     trial = make_trial(duration_s=0.6)
     trial.state[0]["y"] = 1.0  # off the lane centre: the assist pushes
-    result = run_drive(trial, dev, rig, tmp_path / "s.arrows", tmp_path / "x.parquet")
+    result = run_drive(trial, dev, rig, DriveSpec(tmp_path / "s.arrows", tmp_path / "x.parquet"))
     cmd = np.array(dev.commands[: dev.sent])  # the commands of the ticks; then zero at once at the end
     assert np.abs(cmd).max() == pytest.approx(0.05)
     assert np.abs(np.diff(cmd)).max() <= 5.0 * 1e-3 + 1e-12
@@ -76,8 +76,7 @@ def test_a_person_is_done_only_back_in_the_travel_lane(tmp_path, rig, make_trial
             trial,
             KeyboardDevice(KeyboardConfig(), 1e-3),
             rig,
-            tmp_path / f"{name}.arrows",
-            tmp_path / f"{name}.parquet",
+            DriveSpec(tmp_path / f"{name}.arrows", tmp_path / f"{name}.parquet"),
         )
 
     home = empty_road_drive(0.0, "home")

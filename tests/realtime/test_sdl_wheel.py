@@ -15,7 +15,7 @@ from coopsteer.realtime.devices.simulated import (
     detach_virtual,
     sine_hand,
 )
-from coopsteer.realtime.loop import run_drive
+from coopsteer.realtime.loop import DriveSpec, run_drive
 from coopsteer.realtime.safety import DEVICE_LOST
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.params import MEASURED_WHEEL
@@ -31,8 +31,8 @@ class RecordingHaptic(SimulatedHaptic):
         self.unplug_at, self.instance = unplug_at, instance
         super().__init__(*args, **kw)
 
-    def play(self, level):
-        super().play(level)
+    def keep(self):  # every period: a new level (play) or the held one
+        super().keep()
         self.hand.append(self.wheel.tau_hand)
         if self.unplug_at is not None and len(self.hand) == self.unplug_at:
             detach_virtual(self.instance)
@@ -103,7 +103,7 @@ def test_a_drive_estimates_the_hand_torque_and_ends_at_zero_force(tmp_path, rig,
     wheel, holder, physics = wheel_rig()
     wheel.open()
     trial = make_trial(MEASURED_WHEEL, duration_s=1.5)
-    result = run_drive(trial, wheel, rig, tmp_path / "s.arrows", tmp_path / "w.parquet")
+    result = run_drive(trial, wheel, rig, DriveSpec(tmp_path / "s.arrows", tmp_path / "w.parquet"))
     assert result.fault is None
     log, meta = read_parquet(result.path)
     assert meta["hand_source"] == "measured_wheel" and meta["device"]["device"] == "sdl"
@@ -123,7 +123,7 @@ def test_an_unplugged_wheel_stops_the_drive_with_zero_force(tmp_path, rig, make_
     wheel.open()
     trial = make_trial(MEASURED_WHEEL, duration_s=1.5)
     result = run_drive(
-        trial, wheel, rig, tmp_path / "s.arrows", tmp_path / "w.parquet", tmp_path / "f.parquet"
+        trial, wheel, rig, DriveSpec(tmp_path / "s.arrows", tmp_path / "w.parquet", tmp_path / "f.parquet")
     )
     assert result.fault.kind == DEVICE_LOST and "disconnected" in result.fault.message
     assert holder["haptic"].levels[-1] == 0

@@ -40,24 +40,43 @@ def run_calibration(
 
     The motor is zero afterwards. ``wheel.cfg.ffb_sign`` is corrected first if a positive
     command turns the wheel to the right (the centring spring would otherwise push it away).
+    ``realtime`` paces the ticks on the clock (a real wheel); otherwise they run as fast as the
+    (simulated) wheel answers, with the update rate judged on the ticks' own time.
     """
-    clock = PeriodicClock(dt)
-    clock.start()
+    clock = PeriodicClock(dt) if realtime else None
     try:
-        fix_force_sign(wheel, min(amplitude_nm, max_torque_nm), dt, clock if realtime else None)
+        fix_force_sign(wheel, min(amplitude_nm, max_torque_nm), dt, clock)
     finally:
         wheel.zero()
     wheel.arm()
     n = int(round(duration_s / dt))
     t = np.arange(n) * dt
     chirp = chirp_torque(t, amplitude_nm, duration_s=duration_s)
+    theta, tau = excite(wheel, chirp, dt, clock, max_torque_nm, centring_nm_per_rad)
+    ident = identify_wheel(tau, theta, dt)
+    return ident, {"t": t, "theta": theta, "tau": tau}
+
+
+def excite(
+    wheel: SdlWheel,
+    torque: np.ndarray,
+    dt: float,
+    clock: PeriodicClock | None,
+    max_torque_nm: float,
+    centring_nm_per_rad: float = 1.0,
+    limiter=None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Play ``torque`` (one value per tick) plus a centring spring; return the angle read each tick and
+    the torque the wheel really held [rad], [N*m]. ``limiter`` (a torque limiter) acts on the command
+    before the wheel. Stops with zero torque (:class:`CalibrationError`) near the end stops."""
+    n = torque.size
     limit = 0.8 * 0.5 * math.radians(wheel.cfg.range_deg)
-    theta = np.empty(n)
-    tau = np.empty(n)
-    clock.start()
+    theta, held = np.empty(n), np.empty(n)
+    if clock is not None:
+        clock.start()
     try:
         for k in range(n):
-            if realtime:
+            if clock is not None:
                 clock.wait()
             theta[k] = wheel.read_angle()
             if abs(theta[k]) > limit:
@@ -65,12 +84,13 @@ def run_calibration(
                     f"the wheel turned to {math.degrees(theta[k]):.0f} deg, near its end stop; "
                     "lower --amplitude, and keep the hands off the wheel"
                 )
-            tau[k] = min(max(chirp[k] - centring_nm_per_rad * theta[k], -max_torque_nm), max_torque_nm)
-            wheel.play_raw(tau[k])
+            want = min(max(torque[k] - centring_nm_per_rad * theta[k], -max_torque_nm), max_torque_nm)
+            if limiter is not None:
+                want = limiter(want)
+            held[k] = wheel.play_raw(want, None if clock is not None else k * dt)
     finally:
         wheel.zero()
-    ident = identify_wheel(tau, theta, dt)
-    return ident, {"t": t, "theta": theta, "tau": tau}
+    return theta, held
 
 
 def fix_force_sign(
@@ -79,20 +99,15 @@ def fix_force_sign(
     dt: float = 1e-3,
     clock: PeriodicClock | None = None,
     pulse_s: float = 0.08,
+    limiter=None,
 ) -> bool:
-    """Push the wheel (hands off) briefly with +``torque_nm``, then back; make a positive command
-    turn it left (positive angle) by flipping ``wheel.cfg.ffb_sign`` if needed. True if flipped."""
-    start = wheel.read_angle()
+    """Push the wheel (hands off) for ``pulse_s`` with +``torque_nm``, then back (through ``limiter``
+    if given); make a positive command turn it left (positive angle) by flipping
+    ``wheel.cfg.ffb_sign`` if needed. True if flipped; :class:`CalibrationError` if it did not move."""
     n = max(2, int(round(pulse_s / dt)))
-    moved = 0.0
-    for sign in (1.0, -1.0):
-        for _ in range(n):
-            if clock is not None:
-                clock.wait()
-            wheel.play_raw(sign * torque_nm)
-        if sign > 0:
-            moved = wheel.read_angle() - start
-    wheel.play_raw(0.0)
+    pulses = np.concatenate([np.full(n, torque_nm), np.full(n, -torque_nm), [0.0]])
+    theta, _ = excite(wheel, pulses, dt, clock, abs(torque_nm), 0.0, limiter)
+    moved = theta[n] - theta[0]
     if abs(moved) < 2 * wheel.quantum:
         raise CalibrationError(
             "the wheel did not move under torque; is its force feedback on (and the wheel free)?"
@@ -179,8 +194,12 @@ def simulated_wheel(
     damping: float = 0.08,
     coulomb: float = 0.03,
     delay_steps: int = 2,
+    max_update_hz: float | None = None,
 ):
-    """An :class:`SdlWheel` over a virtual SDL joystick moved by a simulated wheel (no hardware)."""
+    """An :class:`SdlWheel` over a virtual SDL joystick moved by a simulated wheel (no hardware).
+
+    ``max_update_hz``: the simulated wheel's force drops out when updated faster than that.
+    """
     from coopsteer.realtime.devices.simulated import SimulatedHaptic, SimulatedWheel, attach_virtual_wheel
 
     index, instance = attach_virtual_wheel()
@@ -195,7 +214,9 @@ def simulated_wheel(
     cfg = rig.sdl.model_copy(update={"index": index, "name": ""})
 
     def factory(js, name):  # the simulated hardware: SDL's convention (left negative), force along +level
-        return SimulatedHaptic(physics, js, cfg.axis, cfg.full_scale_nm, ffb_sign=1, axis_sign=-1)
+        return SimulatedHaptic(
+            physics, js, cfg.axis, cfg.full_scale_nm, ffb_sign=1, axis_sign=-1, max_update_hz=max_update_hz
+        )
 
     return _VirtualSdlWheel(cfg, dt, factory, instance, physics)
 

@@ -1,32 +1,28 @@
-"""Typer commands of the real experiment: ``coopsteer drive`` and ``coopsteer wheel calibrate``.
+"""Typer commands of the real experiment: ``drive``, ``wheel list|selftest|calibrate``, ``session report``.
 
-``drive`` is a plain function and ``wheel_app`` a Typer app, registered by ``coopsteer.cli``.
-Bad input (unknown or missing device, wrong value, a folder holding another session) prints
-one line on stderr naming what is wrong and how to fix it and exits with code 2, before
-anything is written. A fault during a drive exits with code 1 (Ctrl-C: 130) after the logs
-written so far are saved.
+Each command parses its options and calls the library (:func:`coopsteer.realtime.session.run_session`,
+:mod:`coopsteer.realtime.selftest`, :mod:`coopsteer.realtime.report`). Bad input (unknown or missing
+device, wrong value, no display without ``--headless``, a folder holding another session) prints one
+line on stderr naming what is wrong and how to fix it and exits with code 2, before anything is
+written (:func:`coopsteer.errors.reports_errors`). A fault during a drive exits with code 1 (Ctrl-C:
+130) after the logs written so far are saved.
 """
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from coopsteer.config import CONDITIONS, ConfigError, Settings, load_config
+from coopsteer.config import CONDITIONS
 from coopsteer.errors import reports_errors
-from coopsteer.realtime.config import load_rig, with_updates
-from coopsteer.realtime.devices import DEVICES, make_device
-from coopsteer.realtime.devices.base import DeviceError
-from coopsteer.realtime.safety import INTERRUPTED
-from coopsteer.scenario.traffic import load_scenario
+from coopsteer.realtime.devices import DEVICES
 
 wheel_app = typer.Typer(
-    help="Force-feedback wheels: identify their dynamics for the hand-torque observer.", no_args_is_help=True
+    help="Force-feedback wheels: list them, test them, identify their dynamics.", no_args_is_help=True
 )
+session_app = typer.Typer(help="Sessions of the real experiment: tables and figures.", no_args_is_help=True)
 
 
 def _fail(message: str, code: int = 2):
@@ -34,217 +30,159 @@ def _fail(message: str, code: int = 2):
     raise typer.Exit(code)
 
 
-def _wheel_fields(wheel: str | None) -> dict:
-    if wheel is None:
-        return {}
-    return {"index": int(wheel)} if wheel.isdigit() else {"name": wheel}
+Opt = typer.Option
 
 
 @reports_errors
 def drive(
     participant: Annotated[
         str | None,
-        typer.Option(
-            help="participant id (P01, P02, ...): runs the paper's session (practice, then one measured "
-            "drive per condition in the participant's order). Without it: one free drive of --condition."
-        ),
+        Opt(help="participant id (P01, ...): the paper's session; without it one free drive of --condition"),
     ] = None,
-    scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
-    device: Annotated[str, typer.Option(help=f"input device: {', '.join(DEVICES)}")] = "keyboard",
-    out: Annotated[Path, typer.Option(help="result folder (the layout of `coopsteer study`)")] = Path(
-        "results/drive"
-    ),
-    config: Annotated[
-        Path | None, typer.Option(help="model settings TOML (as for `coopsteer study`)")
+    scenario: Annotated[str, Opt(help="A, B or the path to a scenario .toml file")] = "A",
+    device: Annotated[str, Opt(help=f"input device: {', '.join(DEVICES)}")] = "keyboard",
+    out: Annotated[Path, Opt(help="result folder (the layout of `coopsteer study`)")] = Path("results/drive"),
+    config: Annotated[Path | None, Opt(help="model settings TOML (as for `coopsteer study`)")] = None,
+    rig: Annotated[Path | None, Opt(help="rig settings TOML (docs/realtime.md)")] = None,
+    seed: Annotated[int, Opt(help="study seed (condition order, virtual participant)")] = 2015,
+    condition: Annotated[str, Opt(help=f"free drive only: {', '.join(CONDITIONS)}")] = "gain_tuned",
+    duration: Annotated[float | None, Opt(help="end every drive after this many seconds")] = None,
+    headless: Annotated[bool, Opt(help="no window (virtual, sdl or can device)")] = False,
+    live: Annotated[bool, Opt(help="the experimenter's live dashboard in this terminal")] = False,
+    strict: Annotated[bool, Opt(help="refuse a person's session if the machine's clock floor fails")] = False,
+    answers: Annotated[
+        Path | None, Opt(help="questionnaire answers file (TOML/JSON) instead of asking")
     ] = None,
-    rig: Annotated[
-        Path | None,
-        typer.Option(
-            help="rig settings TOML: [loop], [safety], [sdl], [can], [keyboard], [view], [protocol]"
-        ),
-    ] = None,
-    seed: Annotated[int, typer.Option(help="study seed (condition order, virtual participant)")] = 2015,
-    condition: Annotated[str, typer.Option(help=f"free drive only: {', '.join(CONDITIONS)}")] = "gain_tuned",
-    duration: Annotated[float | None, typer.Option(help="end every drive after this many seconds")] = None,
-    headless: Annotated[
-        bool, typer.Option(help="no window (virtual or CAN device): the loop at real pace")
-    ] = False,
     overlay: Annotated[
-        bool | None, typer.Option(help="show the experimenter overlay at the start (H toggles)")
+        bool | None, Opt(help="show the experimenter overlay at the start (H toggles)")
     ] = None,
-    fullscreen: Annotated[bool, typer.Option(help="full-screen window")] = False,
-    resume: Annotated[bool, typer.Option(help="continue a session in --out that stopped early")] = False,
-    max_torque: Annotated[
-        float | None, typer.Option(help="motor torque limit [N*m] (default per device)")
-    ] = None,
+    fullscreen: Annotated[bool, Opt(help="full-screen window")] = False,
+    resume: Annotated[bool, Opt(help="continue a session in --out that stopped early")] = False,
+    max_torque: Annotated[float | None, Opt(help="motor torque limit [N*m] (default per device)")] = None,
     max_rate: Annotated[
-        float | None, typer.Option(help="motor torque rate limit [N*m/s] (default per device)")
+        float | None, Opt(help="motor torque rate limit [N*m/s] (default per device)")
     ] = None,
-    wheel: Annotated[str | None, typer.Option(help="SDL wheel: joystick index or part of its name")] = None,
+    wheel: Annotated[str | None, Opt(help="SDL wheel: joystick index or part of its name")] = None,
     can_interface: Annotated[
-        str | None, typer.Option(help="python-can interface (socketcan, pcan, virtual...)")
+        str | None, Opt(help="python-can interface (socketcan, pcan, virtual...)")
     ] = None,
-    can_channel: Annotated[
-        str | None, typer.Option(help="python-can channel (can0, PCAN_USBBUS1...)")
+    can_channel: Annotated[str | None, Opt(help="python-can channel (can0, PCAN_USBBUS1...)")] = None,
+    age_band: Annotated[
+        str | None, Opt(help="participant's age band: 18-24, 25-34, 35-44, 45-54, 55-64, 65+")
     ] = None,
+    licence_years: Annotated[int | None, Opt(help="participant's years since the driving licence")] = None,
+    handedness: Annotated[str | None, Opt(help="participant's handedness: left, right, ambidextrous")] = None,
+    consent: Annotated[bool, Opt(help="the participant gave informed consent (needed for a person)")] = False,
 ) -> None:
     """Drive in real time: a person (or the virtual driver) at the wheel, the assist at 1 kHz."""
-    from coopsteer.realtime.session import Session, SessionPlan, SessionStopped, build_outputs_if_available
+    from coopsteer.realtime.config import ParticipantInfo
+    from coopsteer.realtime.plan import DriveOptions, build_plan
 
-    if device not in DEVICES:
-        raise DeviceError(f"unknown device '{device}'; use --device with one of {', '.join(DEVICES)}")
-    if condition not in CONDITIONS:
-        raise ConfigError(
-            f"unknown condition '{condition}'; use --condition with one of {', '.join(CONDITIONS)}"
-        )
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise ConfigError(f"--duration {duration} is not a positive number of seconds")
-    settings = load_config(config) if config else Settings()
-    dt = settings.sim.dt_s
-    if not 0.0005 <= dt <= 0.005:
-        raise ConfigError(
-            f"sim.dt_s = {dt} cannot be the haptic period; use 0.0005 to 0.005 s (1 kHz: 0.001)"
-        )
-    scen = load_scenario(scenario)
-    scen.check_against(settings.road.n_lanes)
-    rig_cfg = with_updates(
-        load_rig(rig),
-        safety={"max_torque_nm": max_torque, "max_rate_nm_per_s": max_rate},
-        sdl=_wheel_fields(wheel),
-        can={"interface": can_interface, "channel": can_channel},
-        view={"overlay": overlay, "fullscreen": fullscreen or None},
+    info = ParticipantInfo(
+        age_band=age_band, licence_years=licence_years, handedness=handedness, consent=consent
     )
-    dev = make_device(device, rig_cfg, dt)
-    if headless and dev.needs_window:
-        raise DeviceError(
-            f"device '{device}' reads the window's keys or pointer; drop --headless or use "
-            "--device virtual, sdl or can"
-        )
-    plan = SessionPlan(settings, rig_cfg, scen, device, participant, seed, condition, duration, headless)
-    if participant is not None:
-        plan.participant_params()  # checks the id
-    session = Session(plan, out, dev, None, resume, echo=typer.echo)
-    view = None
-    dev.open()
+    options = DriveOptions(
+        participant, scenario, device, out, config, rig, seed, condition, duration, headless, overlay,
+        fullscreen, resume, strict, max_torque, max_rate, wheel, can_interface, can_channel, info,
+    )  # fmt: skip
+    _run_drive(build_plan(options), answers, live)
+
+
+def _run_drive(plan, answers_file: Path | None, live: bool) -> None:
+    """Run the plan's session (with the live dashboard if asked); exit 1 on a fault, 130 on Ctrl-C."""
+    from coopsteer.realtime.plan import drive_session
+    from coopsteer.realtime.safety import INTERRUPTED
+    from coopsteer.realtime.session import SessionStopped, build_outputs_if_available
+
     try:
-        if not headless:
-            from coopsteer.realtime.view import View
+        if live:
+            from coopsteer.realtime.dashboard import run_with_dashboard
 
-            view = View(rig_cfg.view, window=True, title=f"coopsteer drive - {scen.name} {plan.pid}")
-            session.view = view
-        try:
-            session.run()
-        except SessionStopped as stop:
-            code = 130 if stop.fault.kind == INTERRUPTED else 1
-            typer.echo(
-                f"stopped: {stop.fault.message}; zero torque commanded, the logs so far are in {out} "
-                f"(continue with --resume)",
-                err=True,
-            )
-            raise typer.Exit(code) from None
-    finally:
-        dev.close()
-        if view is not None:
-            view.close()
-    timing = (
-        json.loads((Path(out) / "timing.json").read_text()) if (Path(out) / "timing.json").exists() else {}
-    )
-    if timing.get("count"):
+            run_with_dashboard(lambda hooks, echo: drive_session(plan, answers_file, hooks, echo), typer.echo)
+        else:
+            drive_session(plan, answers_file, echo=typer.echo)
+    except SessionStopped as stop:
         typer.echo(
-            f"loop: {timing['count']} periods, mean {timing['period_mean_ms']:.4f} ms, p99 "
-            f"{timing['period_p99_ms']:.4f} ms, max {timing['period_max_ms']:.3f} ms, "
-            f"{timing['overruns']} over {timing['overrun_threshold_ms']:g} ms -> {Path(out) / 'timing.json'}"
+            f"stopped: {stop.fault.message}; zero torque commanded, the logs so far are in {plan.out} "
+            "(continue with --resume)",
+            err=True,
         )
-    if participant is not None:
+        raise typer.Exit(130 if stop.fault.kind == INTERRUPTED else 1) from None
+    if not plan.free:
         try:
-            build_outputs_if_available(Path(out), typer.echo)
+            build_outputs_if_available(plan.out, typer.echo)
         except Exception as exc:  # noqa: BLE001 - the logs are safe; say why the report is missing
-            _fail(f"the drives are logged in {out}, but building the metrics and report failed: {exc}", 1)
+            _fail(
+                f"the drives are logged in {plan.out}, but building the metrics and report failed: {exc}", 1
+            )
 
 
 @wheel_app.command("calibrate")
 @reports_errors
 def calibrate(
     device: Annotated[
-        str, typer.Option(help="sdl (a real wheel) or simulated (a virtual SDL wheel, no hardware)")
+        str, Opt(help="sdl (a real wheel) or simulated (a virtual SDL wheel, no hardware)")
     ] = "sdl",
-    wheel: Annotated[str | None, typer.Option(help="joystick index or part of its name")] = None,
-    rig: Annotated[
-        Path | None, typer.Option(help="rig file to start from (default: --out if it exists)")
-    ] = None,
-    out: Annotated[Path, typer.Option(help="rig file to write, with the [sdl] table calibrated")] = Path(
-        "rig.toml"
-    ),
-    duration: Annotated[float, typer.Option(help="length of the torque chirp [s]")] = 10.0,
-    amplitude: Annotated[float, typer.Option(help="chirp amplitude [N*m]")] = 0.6,
-    yes: Annotated[
-        bool, typer.Option("--yes", help="do not wait for Enter (hands must be off the wheel)")
-    ] = False,
+    wheel: Annotated[str | None, Opt(help="joystick index or part of its name")] = None,
+    rig: Annotated[Path | None, Opt(help="rig file to start from (default: --out if it exists)")] = None,
+    out: Annotated[Path, Opt(help="rig file to write, with the [sdl] table calibrated")] = Path("rig.toml"),
+    duration: Annotated[float, Opt(help="length of the torque chirp [s]")] = 10.0,
+    amplitude: Annotated[float, Opt(help="chirp amplitude [N*m]")] = 0.6,
+    yes: Annotated[bool, Opt("--yes", help="do not wait for Enter (hands must be off the wheel)")] = False,
 ) -> None:
     """Identify the wheel's inertia, damping, friction and latency (hands off) for the tau_c observer."""
-    from coopsteer.realtime.calibrate import (
-        CalibrationError,
-        calibrated_rig,
-        describe,
-        fix_axis_sign,
-        run_calibration,
-        simulated_wheel,
-        write_rig,
-    )
-    from coopsteer.realtime.devices.base import DeviceLost
+    from coopsteer.realtime.selftest import CalibrationRequest, calibrate_wheel
 
-    if device not in ("sdl", "simulated"):
-        raise DeviceError(
-            f"cannot calibrate device '{device}'; use --device sdl (or simulated to try it out)"
-        )
-    if not (0.5 <= duration <= 120):
-        raise ConfigError(f"--duration {duration} is out of range; use 0.5 to 120 s")
-    base_path = rig if rig is not None else (out if out.exists() else None)
-    base = with_updates(load_rig(base_path), sdl=_wheel_fields(wheel))
-    max_torque = base.safety.resolved("sdl")[0]
-    if not (0 < amplitude <= max_torque):
-        raise ConfigError(
-            f"--amplitude {amplitude} is out of range; use a value above 0 and at most the sdl "
-            f"torque limit {max_torque} N*m"
-        )
-    dt = 1e-3
-    if device == "simulated":
-        w = simulated_wheel(base, dt)
-    else:
-        w = make_device("sdl", base, dt)
-    w.open()
-    try:
-        if device == "sdl" and not yes:
-            typer.prompt(
-                f"Calibrating '{w.joystick_name}'. Turn the wheel about a quarter turn to the LEFT, hold it "
-                "there and press Enter",
-                default="",
-                show_default=False,
-            )
-            try:
-                fix_axis_sign(w)
-            except CalibrationError as exc:
-                _fail(str(exc), 1)
-            typer.prompt(
-                f"Now centre the wheel and take your hands off it; it will turn by itself for {duration:g} "
-                "s. Press Enter to start (Ctrl-C cancels)",
-                default="",
-                show_default=False,
-            )
-        try:
-            ident, _ = run_calibration(
-                w, duration, amplitude, max_torque_nm=max_torque, dt=dt, realtime=device == "sdl"
-            )
-        except (CalibrationError, DeviceLost) as exc:
-            _fail(f"calibration stopped, zero torque commanded: {exc}", 1)
-    finally:
-        w.close()
-    result = calibrated_rig(base, ident, dt, signs=w.cfg)
-    write_rig(out, result, describe(ident, dt))
-    typer.echo("; ".join(describe(ident, dt)[1:]) + f" -> {out}")
-    if ident.r_squared < 0.9:
-        typer.echo(
-            f"warning: the fit is poor (R^2 = {ident.r_squared:.2f}); check that the hands were off and "
-            "the wheel did not reach its end stops, then run it again",
-            err=True,
-        )
+    request = CalibrationRequest(device, wheel, rig, out, amplitude, not yes, duration_s=duration)
+    lines, warning = calibrate_wheel(request, prompt=_prompt)
+    typer.echo("; ".join(lines) + f" -> {out}")
+    if warning:
+        typer.echo(warning, err=True)
+
+
+@wheel_app.command("selftest")
+@reports_errors
+def selftest(
+    device: Annotated[
+        str, Opt(help="sdl (a real wheel) or simulated (a virtual SDL wheel, no hardware)")
+    ] = "sdl",
+    wheel: Annotated[str | None, Opt(help="joystick index or part of its name")] = None,
+    rig: Annotated[Path | None, Opt(help="rig file to start from (default: --out if it exists)")] = None,
+    out: Annotated[Path, Opt(help="rig file to write the identified values to")] = Path("rig.toml"),
+    amplitude: Annotated[float, Opt(help="torque of the steps and chirps [N*m]")] = 0.5,
+    yes: Annotated[bool, Opt("--yes", help="do not wait for Enter (hands must be off the wheel)")] = False,
+) -> None:
+    """With the wheel free: torque steps and chirps through the limiter; latency, update rate, sign, I, b."""
+    from coopsteer.realtime.selftest import SelftestRequest, run_selftest
+
+    request = SelftestRequest(device, wheel, rig, out, amplitude, not yes)
+    report = run_selftest(request, prompt=_prompt)
+    for line in report.lines():
+        typer.echo(line)
+    typer.echo(f"-> {out}")
+
+
+@wheel_app.command("list")
+@reports_errors
+def list_devices() -> None:
+    """What SDL and python-can see: wheels with their axes, buttons and force-feedback capabilities."""
+    from coopsteer.realtime.selftest import list_wheels
+
+    for line in list_wheels():
+        typer.echo(line)
+
+
+@session_app.command("report")
+@reports_errors
+def session_report(
+    folder: Annotated[Path, typer.Argument(help="a session folder, or a folder of session folders")],
+) -> None:
+    """Per-participant and per-condition tables, statistics and figures of real sessions."""
+    from coopsteer.realtime.report import write_session_report
+
+    for path in write_session_report(folder):
+        typer.echo(f"-> {path}")
+
+
+def _prompt(text: str) -> None:
+    typer.prompt(text, default="", show_default=False)

@@ -45,6 +45,9 @@ class LoopConfig(_Frozen):
     switch_interval_us: float = Field(
         100.0, ge=10, le=5000, description="Python thread switch interval while driving"
     )
+    floor_s: float = Field(
+        3.0, ge=0, le=120, description="run the bare clock this long before a session (0: skip)"
+    )
 
 
 class SafetyConfig(_Frozen):
@@ -78,6 +81,9 @@ class SdlWheelConfig(_Frozen):
     damping_nms_per_rad: float = Field(0.05, ge=0, le=20, description="b of the wheel")
     coulomb_nm: float = Field(0.0, ge=0, le=5, description="dry friction of the wheel's drive")
     command_delay_ms: float = Field(0.0, ge=0, le=20, description="latency from command to torque")
+    effect_rate_hz: float = Field(
+        250.0, ge=10, le=1000, description="constant-force updates per second at most (latest level held)"
+    )
     hand_torque_noise: float = Field(
         1.0, gt=0, le=1e4, description="observer: random-walk intensity of tau_c [N*m/sqrt(s)]"
     )
@@ -143,6 +149,16 @@ class ProtocolConfig(_Frozen):
     max_practice_drives: int = Field(3, ge=0, le=50, description="at most this many practice drives")
 
 
+class QuestionnaireConfig(_Frozen):
+    """Questionnaires after each measured drive, answered in the driver's view."""
+
+    enabled: bool = Field(True, description="ask NASA-TLX and Van der Laan after each measured drive")
+    left_button: int = Field(4, ge=0, le=63, description="wheel button that moves the mark left")
+    right_button: int = Field(5, ge=0, le=63, description="wheel button that moves the mark right")
+    confirm_button: int = Field(0, ge=0, le=63, description="wheel button that confirms an answer")
+    back_button: int = Field(1, ge=0, le=63, description="wheel button that goes back one question")
+
+
 class RigConfig(_Frozen):
     """The whole real-time settings tree."""
 
@@ -153,6 +169,7 @@ class RigConfig(_Frozen):
     keyboard: KeyboardConfig = KeyboardConfig()
     view: ViewConfig = ViewConfig()
     protocol: ProtocolConfig = ProtocolConfig()
+    questionnaire: QuestionnaireConfig = QuestionnaireConfig()
 
 
 def rig_from_dict(data: dict) -> RigConfig:
@@ -185,3 +202,12 @@ def with_updates(rig: RigConfig, **tables: dict) -> RigConfig:
     for table, values in tables.items():
         data[table].update({k: v for k, v in values.items() if v is not None})
     return rig_from_dict(data)
+
+
+class ParticipantInfo(_Frozen):
+    """What a lab records about a participant (in the session manifest only, never in file names)."""
+
+    age_band: Literal["18-24", "25-34", "35-44", "45-54", "55-64", "65+"] | None = None
+    licence_years: int | None = Field(None, ge=0, le=80, description="years since the driving licence")
+    handedness: Literal["left", "right", "ambidextrous"] | None = None
+    consent: bool = Field(False, description="informed consent given and signed")

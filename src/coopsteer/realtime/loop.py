@@ -10,12 +10,12 @@ Per tick of the haptic thread (:class:`HapticLoop`), at an absolute deadline of
    torque limiter to the device;
 4. every ``log_every`` steps a log row goes to the background writer.
 
-:func:`run_drive` runs one drive: it warms up the compiled code, starts the writer, the
-haptic thread and a watchdog, draws the picture at 60 Hz on the calling (main) thread and
-turns every fault into zero torque at once: an exception in any thread, a tick later than
-``stall_limit_ms`` or no tick for that long, a lost device, a closed window, the stop key,
-Ctrl-C. The log written so far is always kept: it becomes a Parquet file on a clean stop and
-on a fault alike.
+:func:`run_drive` runs one drive described by a :class:`DriveSpec`: it warms up the compiled
+code, starts the writer, the haptic thread and a watchdog, draws the picture at 60 Hz (or, headless,
+feeds the live view at 30 Hz) on the calling thread, and turns every fault into zero torque at
+once: an exception in any thread, a tick later than ``stall_limit_ms`` or no tick for that long,
+a lost device, a closed window, the stop key, Ctrl-C. The log written so far is always kept: it
+becomes a Parquet file on a clean stop and on a fault alike.
 """
 
 from __future__ import annotations
@@ -26,15 +26,20 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from coopsteer.codes import HandSource
 from coopsteer.model.road import lane_of
+from coopsteer.realtime import record
 from coopsteer.realtime.clock import PeriodicClock, PeriodStats, tune_thread, untune_thread
-from coopsteer.realtime.config import RigConfig
+from coopsteer.realtime.config import LoopConfig, RigConfig
 from coopsteer.realtime.devices.base import Device, DeviceLost
+from coopsteer.realtime.live import LiveFeed
 from coopsteer.realtime.logger import StreamLogger, finalize
 from coopsteer.realtime.safety import (
     DEVICE_LOST,
@@ -48,12 +53,10 @@ from coopsteer.realtime.safety import (
     TorqueLimiter,
 )
 from coopsteer.sim.log import LOG_DTYPE
-from coopsteer.sim.params import HAND_TORQUE, MEASURED_WHEEL, VIRTUAL
 from coopsteer.sim.run import Trial, advance, write_row
 
 #: Why a drive ended without a fault.
 DONE, DURATION, NEXT = "done", "duration", "next"
-HAND_SOURCES = {0: "virtual", 1: "hand_torque", 2: "measured_wheel"}
 
 
 class Stalled(RuntimeError):
@@ -63,8 +66,8 @@ class Stalled(RuntimeError):
 class HapticLoop:
     """The 1 kHz thread: sense, step, limit, actuate, log; a fault zeroes the torque at once.
 
-    ``stop_on_done`` ends the drive when the scenario is complete (``s.done``); it always ends
-    after ``params.max_steps`` steps. ``on_fault`` is called once with the first fault.
+    ``stop_on_done`` ends the drive when the scenario is complete; it always ends after the
+    trial's ``max_steps`` steps. The first fault wins (:meth:`set_fault`).
     """
 
     def __init__(
@@ -73,34 +76,23 @@ class HapticLoop:
         device: Device,
         limiter: TorqueLimiter,
         logger: StreamLogger,
-        rig: RigConfig,
+        cfg: LoopConfig,
         stop_on_done: bool = True,
     ):
-        p = trial.params[0]
-        self.trial = trial
-        self.device = device
-        self.limiter = limiter
-        self.logger = logger
-        self.cfg = rig.loop
+        self.trial, self.device, self.limiter, self.logger, self.cfg = trial, device, limiter, logger, cfg
+        self.c = record.trial_constants(trial)
         self.stop_on_done = stop_on_done
-        self.dt = float(p["dt"])
-        self.log_every = int(p["log_every"])
-        self.max_steps = int(p["max_steps"])
-        self.lane_width, self.side, self.n_lanes = float(p["lane_width"]), float(p["side"]), int(p["n_lanes"])
-        self.stats = PeriodStats(self.max_steps + 16, self.dt, self.cfg.overrun_ms * 1e-3)
-        self.stall_s = self.cfg.stall_limit_ms * 1e-3
+        self.stats = PeriodStats(self.c.max_steps + 16, self.c.dt_s, cfg.overrun_ms * 1e-3)
+        self.stall_s = cfg.stall_limit_ms * 1e-3
         self.stop_event = threading.Event()
         self.finished = threading.Event()
         self.fault: Fault | None = None
         self._fault_lock = threading.Lock()
         self.end_reason = ""
         self.heartbeat = math.inf
-        self.steps = 0
-        self.lane_changes = 0
+        self.steps = self.lane_changes = 0
         self.granted: dict = {}
-        self.cpu_s = 0.0
-        self.wall_s = 0.0
-        self.motor = 0.0
+        self.cpu_s = self.wall_s = self.motor = 0.0
         self.thread = threading.Thread(target=self.run, name="haptic-loop", daemon=True)
         self.watchdog = threading.Thread(target=self.watch, name="haptic-watchdog", daemon=True)
 
@@ -122,91 +114,83 @@ class HapticLoop:
         self.stop_event.set()
 
     def sim_time(self) -> float:
-        return float(self.trial.state[0]["t"])
+        return record.sim_time(self.trial.state[0])
 
     # -- the haptic thread --------------------------------------------------------------
     def run(self) -> None:
-        t = self.trial
-        state, params, traffic, rings, delay, noise, sensor = (
-            t.state,
-            t.params,
-            t.traffic,
-            t.rings,
-            t.delay,
-            t.noise,
-            t.sensor,
-        )
-        s, p = state[0], params[0]
-        device, limiter, logger, stats, stop = (
-            self.device,
-            self.limiter,
-            self.logger,
-            self.stats,
-            self.stop_event,
-        )
-        log_every, max_steps, stall, stop_on_done = (
-            self.log_every,
-            self.max_steps,
-            self.stall_s,
-            self.stop_on_done,
-        )
-        width, side, n_lanes = self.lane_width, self.side, self.n_lanes
-        lane = lane_of(float(s["y"]), width, side, n_lanes)
+        """The thread's body: tune the thread, tick until stopped, turn any exception into a fault."""
         allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-        self.granted = tune_thread(
-            self.cfg.realtime_priority, self.cfg.priority, self.cfg.cpu if self.cfg.pin_cpu else None
-        )
-        clock = PeriodicClock(self.dt, self.cfg.spin_us * 1e-6)
-        k = 0
+        cfg = self.cfg
+        self.granted = tune_thread(cfg.realtime_priority, cfg.priority, cfg.cpu if cfg.pin_cpu else None)
+        clock = PeriodicClock(self.c.dt_s, cfg.spin_us * 1e-6)
         cpu0 = time.thread_time()
-        wall0 = clock.start()
-        self.heartbeat = wall0
+        wall0 = self.heartbeat = clock.start()
         try:
-            while not stop.is_set():
-                deadline, now = clock.wait()
-                stats.record(deadline, now)
-                if now - deadline > stall:
-                    raise Stalled(
-                        f"the haptic loop started a tick {(now - deadline) * 1e3:.1f} ms late "
-                        f"(limit {stall * 1e3:g} ms)"
-                    )
-                device.sense(s)
-                if stop.is_set():
-                    break
-                advance(state, params, traffic, rings, delay, noise, sensor, 1)
-                want = s["tau_das"] + s["tau_v"]
-                if not math.isfinite(want):
-                    raise FloatingPointError(f"the motor torque is not finite ({want}) at t = {s['t']:.3f} s")
-                self.motor = limiter(want)
-                s["tau_motor"] = self.motor
-                device.actuate(self.motor)
-                self.heartbeat = time.perf_counter()
-                stats.worked(self.heartbeat - now)
-                k += 1
-                self.steps = k
-                if k % log_every == 0:
-                    logger.row(s, p)
-                    now_lane = lane_of(s["y"], width, side, n_lanes)
-                    if now_lane != lane:
-                        self.lane_changes += 1
-                        lane = now_lane
-                if stop_on_done and s["done"]:
-                    self.request_stop(DONE)
-                elif k >= max_steps:
-                    self.request_stop(DURATION)
+            self._ticks(clock)
         except DeviceLost as exc:
             self.set_fault(Fault.from_exception(exc, self.sim_time(), DEVICE_LOST))
         except Stalled as exc:
             self.set_fault(Fault(STALL, str(exc), self.sim_time()))
         except BaseException as exc:  # noqa: BLE001 - every exception is a fault
-            kind = WRITER if logger.error is not None else EXCEPTION
+            kind = WRITER if self.logger.error is not None else EXCEPTION
             self.set_fault(Fault.from_exception(exc, self.sim_time(), kind))
         finally:
-            device.zero()
+            self.device.zero()
             self.cpu_s = time.thread_time() - cpu0
             self.wall_s = time.perf_counter() - wall0
             untune_thread(allowed)
             self.finished.set()
+
+    def _ticks(self, clock: PeriodicClock) -> None:
+        """Tick at the clock's deadlines until the stop event: sense, step, command, log."""
+        state, arrays = self.trial.state, record.step_arrays(self.trial)
+        s, device, stats, stop = state[0], self.device, self.stats, self.stop_event
+        c, stall = self.c, self.stall_s
+        lane = lane_of(record.lateral_m(s), c.lane_width_m, c.side, c.n_lanes)
+        k = 0
+        while not stop.is_set():
+            deadline, now = clock.wait()
+            stats.record(deadline, now)
+            if now - deadline > stall:
+                raise Stalled(
+                    f"the haptic loop started a tick {(now - deadline) * 1e3:.1f} ms late "
+                    f"(limit {stall * 1e3:g} ms)"
+                )
+            device.sense(s)
+            if stop.is_set():
+                break
+            advance(state, *arrays, 1)
+            self._command(s)
+            self.heartbeat = time.perf_counter()
+            stats.worked(self.heartbeat - now)
+            k += 1
+            self.steps = k
+            if k % c.log_every == 0:
+                lane = self._log(s, lane)
+            if self.stop_on_done and record.is_done(s):
+                self.request_stop(DONE)
+            elif k >= c.max_steps:
+                self.request_stop(DURATION)
+
+    def _command(self, s) -> None:
+        """Limit the step's motor request and send it; a non-finite request is a fault."""
+        want = record.motor_request(s)
+        if not math.isfinite(want):
+            raise FloatingPointError(
+                f"the motor torque is not finite ({want}) at t = {record.sim_time(s):.3f} s"
+            )
+        self.motor = self.limiter(want)
+        record.set_motor(s, self.motor)
+        self.device.actuate(self.motor)
+
+    def _log(self, s, lane: int) -> int:
+        """Write a log row; count a lane change of the CG; return the lane now."""
+        self.logger.row(s, self.trial.params[0])
+        c = self.c
+        now_lane = lane_of(record.lateral_m(s), c.lane_width_m, c.side, c.n_lanes)
+        if now_lane != lane:
+            self.lane_changes += 1
+        return now_lane
 
     def watch(self) -> None:
         """Watchdog: no completed tick for ``stall_limit_ms`` is a fault (zero torque from here)."""
@@ -215,15 +199,11 @@ class HapticLoop:
         poll = min(0.005, self.stall_s / 4)
         while not self.finished.wait(poll):
             age = time.perf_counter() - self.heartbeat
-            if age > self.stall_s + self.dt:
-                self.set_fault(
-                    Fault(
-                        STALL,
-                        f"the haptic loop made no step for {age * 1e3:.0f} ms "
-                        f"(limit {self.stall_s * 1e3:g} ms)",
-                        self.sim_time(),
-                    )
+            if age > self.stall_s + self.c.dt_s:
+                message = (
+                    f"the haptic loop made no step for {age * 1e3:.0f} ms (limit {self.stall_s * 1e3:g} ms)"
                 )
+                self.set_fault(Fault(STALL, message, self.sim_time()))
                 return
 
     def start(self) -> None:
@@ -233,6 +213,34 @@ class HapticLoop:
     def join(self) -> None:
         self.thread.join()
         self.watchdog.join()
+
+
+@dataclass(frozen=True)
+class DriveSpec:
+    """One drive: what it is, where its log goes, and how it may end.
+
+    The log is streamed to ``stream`` while driving and becomes ``out`` (or ``fault_out``, if
+    given, after a fault) as Parquet. ``allow_next`` lets the experimenter end it with N
+    (practice drives). ``meta`` is stored beside the log (default: the trial's metadata).
+    """
+
+    stream: Path
+    out: Path
+    fault_out: Path | None = None
+    kind: str = "measured"
+    condition: str = ""
+    stop_on_done: bool = True
+    allow_next: bool = False
+    meta: dict | None = None
+
+
+@dataclass
+class DriveHooks:
+    """Optional observers of a drive: ``on_start(loop)`` once the haptic thread runs (tests inject
+    faults with it); ``feed`` receives the live signals at 30 Hz and its stop key stops the drive."""
+
+    on_start: Callable | None = None
+    feed: LiveFeed | None = None
 
 
 @dataclass
@@ -254,44 +262,15 @@ class DriveResult:
 
 def warm_up(trial: Trial) -> None:
     """Run the compiled functions once on copies, so no compilation happens on the haptic thread."""
+    params, traffic, rings, delay, noise, sensor = record.step_arrays(trial)
     state = trial.state.copy()
-    advance(
-        state,
-        trial.params,
-        trial.traffic.copy(),
-        trial.rings.copy(),
-        trial.delay.copy(),
-        trial.noise,
-        trial.sensor,
-        1,
-    )
-    write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0], trial.params[0])
+    advance(state, params, traffic.copy(), rings.copy(), delay.copy(), noise, sensor, 1)
+    write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0], params[0])
     lane_of(0.0, 3.0, -1.0, 2)
 
 
-def overlay_info(loop: HapticLoop, kind: str, condition: str, recent: dict) -> dict:
-    """The numbers the experimenter overlay shows, from the live state."""
-    s = loop.trial.state[0]
-    return {
-        "state": int(s["status"]),
-        "K": float(s["K"]),
-        "tau_c": float(s["tau_c"]),
-        "tau_das": float(s["tau_das"]),
-        "w_c": float(s["w_c"]),
-        "w_das": float(s["w_das"]),
-        "target_lane": int(s["target_lane"]),
-        "y": float(s["y"]),
-        "t": float(s["t"]),
-        "kind": kind,
-        "condition": condition,
-        "motor": loop.motor,
-        "limited": loop.limiter.limited,
-        "device": loop.device.name,
-        **recent,
-    }
-
-
-def _recent_timing(loop: HapticLoop) -> dict:
+def recent_timing(loop: HapticLoop) -> dict:
+    """The loop's health over its last second: p99 and max period [ms], overruns so far."""
     per = loop.stats.recent(1000)
     if per.size == 0:
         return {"p99_ms": 0.0, "max_ms": 0.0, "overruns": 0}
@@ -302,88 +281,113 @@ def _recent_timing(loop: HapticLoop) -> dict:
     }
 
 
+def overlay_info(loop: HapticLoop, spec: DriveSpec, recent: dict, sample: dict | None = None) -> dict:
+    """The numbers the experimenter overlay and dashboard show, from the live state."""
+    sample = sample if sample is not None else record.live_sample(loop.trial.state[0])
+    return {
+        **sample,
+        "state": sample["status"],
+        "kind": spec.kind,
+        "condition": spec.condition,
+        "motor": loop.motor,
+        "limited": loop.limiter.limited,
+        "device": loop.device.name,
+        **recent,
+    }
+
+
+def _base_meta(trial: Trial, device: Device, spec: DriveSpec, limits: tuple[float, float]) -> dict:
+    base = dict(spec.meta if spec.meta is not None else trial.metadata())
+    base.update(
+        kind=spec.kind,
+        realtime=True,
+        device=device.describe(),
+        hand_source=HandSource(device.hand_source).key,
+        safety={"max_torque_nm": limits[0], "max_rate_nm_per_s": limits[1]},
+        started_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    )
+    return base
+
+
+@contextmanager
+def _driving(rig: RigConfig):
+    """Process settings while a drive runs: no garbage collection, a short switch interval, and
+    (with real-time rights) this thread raised so that no ordinary process preempts a GIL holder."""
+    old_switch = sys.getswitchinterval()
+    helper = max(1, rig.loop.priority - 2) if rig.loop.realtime_priority else None
+    gc.collect()
+    gc.disable()
+    sys.setswitchinterval(rig.loop.switch_interval_us * 1e-6)
+    if helper is not None:
+        tune_thread(True, max(1, helper - 1), None)
+    try:
+        yield helper
+    finally:
+        if helper is not None:
+            untune_thread()
+        sys.setswitchinterval(old_switch)
+        gc.enable()
+
+
 def run_drive(
     trial: Trial,
     device: Device,
     rig: RigConfig,
-    stream: Path,
-    out: Path,
-    fault_out: Path | None = None,
-    meta: dict | None = None,
+    spec: DriveSpec,
     view=None,
-    kind: str = "measured",
-    stop_on_done: bool = True,
-    allow_next: bool = False,
-    on_start=None,
+    hooks: DriveHooks | None = None,
 ) -> DriveResult:
-    """Drive ``trial`` in real time with ``device``; write its log; return what happened.
+    """Drive ``trial`` in real time with ``device`` as ``spec`` says; write its log; return what happened.
 
-    The log is streamed to ``stream`` while driving and becomes ``out`` (or ``fault_out`` after
-    a fault) as Parquet. ``view`` draws the picture (None: headless). ``allow_next`` lets the
-    experimenter end the drive with N (practice drives). ``on_start(loop)`` is called once the
-    haptic thread runs (tests use it to inject faults).
+    ``view`` draws the picture (None: headless). The log is kept after a fault too.
     """
-    p = trial.params[0]
-    dt = float(p["dt"])
-    torque, rate = rig.safety.resolved(device.name)
-    limiter = TorqueLimiter(torque, rate, dt)
+    hooks = hooks or DriveHooks()
+    c = record.trial_constants(trial)
+    limits = rig.safety.resolved(device.name)
+    limiter = TorqueLimiter(*limits, c.dt_s)
     s = trial.state[0]
-    if device.hand_source != VIRTUAL:
-        s["y_ref"] = math.nan  # a person's own reference is not known
-    if device.hand_source == MEASURED_WHEEL:  # a real wheel: start where it is; tau_msl is not known
-        theta0 = device.initial_angle()
-        s["theta"] = theta0
-        s["meas_theta"], s["meas_theta_dot"], s["meas_tau_c"] = theta0, 0.0, 0.0
-        s["tau_msl"] = s["w_msl"] = math.nan
+    record.prepare_for(s, device.hand_source, device.initial_angle())
     warm_up(trial)
-    chunk_rows = max(1, int(0.5 / (dt * int(p["log_every"]))))
-    base = dict(meta if meta is not None else trial.metadata())
-    base.update(
-        kind=kind,
-        realtime=True,
-        device=device.describe(),
-        hand_source=HAND_SOURCES[device.hand_source],
-        safety={"max_torque_nm": torque, "max_rate_nm_per_s": rate},
-        started_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    )
-    helper_priority = max(1, rig.loop.priority - 2) if rig.loop.realtime_priority else None
-    logger = StreamLogger(stream, base, chunk_rows, priority=helper_priority).start()
-    logger.row(s, p)  # row 0 is t = 0, as offline
-    loop = HapticLoop(trial, device, limiter, logger, rig, stop_on_done)
-    old_switch = sys.getswitchinterval()
-    gc.collect()
-    gc.disable()
-    sys.setswitchinterval(rig.loop.switch_interval_us * 1e-6)
-    if helper_priority is not None:  # a GIL holder must not wait behind other processes
-        tune_thread(True, max(1, helper_priority - 1), None)
-    device.arm()
+    base = _base_meta(trial, device, spec, limits)
+    if hooks.feed is not None:
+        hooks.feed.start_drive({"kind": spec.kind, "condition": spec.condition, "device": device.name})
+    with _driving(rig) as helper:
+        chunk_rows = max(1, int(0.5 / (c.dt_s * c.log_every)))
+        logger = StreamLogger(spec.stream, base, chunk_rows, priority=helper).start()
+        logger.row(s, trial.params[0])  # row 0 is t = 0, as offline
+        loop = HapticLoop(trial, device, limiter, logger, rig.loop, spec.stop_on_done)
+        device.arm()
+        try:
+            _supervise(loop, spec, view, hooks, rig)
+        finally:
+            loop.stop_event.set()
+            if loop.thread.ident is not None:
+                loop.join()
+            device.zero()
+            logger.close()
+    return _result(loop, spec, base)
+
+
+def _supervise(loop: HapticLoop, spec: DriveSpec, view, hooks: DriveHooks, rig: RigConfig) -> None:
+    """Start the loop and watch it from this thread until it ends; faults here stop it."""
     try:
         loop.start()
-        if on_start is not None:
-            on_start(loop)
+        if hooks.on_start is not None:
+            hooks.on_start(loop)
         if view is None:
-            while loop.thread.is_alive():
-                loop.thread.join(0.05)
+            _feed_until_done(loop, spec, hooks.feed)
         else:
-            _frames(loop, view, rig, kind, str(base.get("condition", "")), allow_next)
+            _frames(loop, view, rig, spec, hooks.feed)
     except KeyboardInterrupt:
         loop.set_fault(Fault(INTERRUPTED, "interrupted (Ctrl-C)", loop.sim_time()))
-    except BaseException as exc:  # noqa: BLE001 - a fault in the main thread
+    except BaseException as exc:  # noqa: BLE001 - a fault in the supervising thread
         loop.set_fault(Fault.from_exception(exc, loop.sim_time()))
-    finally:
-        loop.stop_event.set()
-        if loop.thread.is_alive():
-            loop.join()
-        elif loop.watchdog.is_alive():
-            loop.watchdog.join()
-        device.zero()
-        if helper_priority is not None:
-            untune_thread()
-        sys.setswitchinterval(old_switch)
-        gc.enable()
-        logger.close()
-    if logger.error is not None and loop.fault is None:
-        loop.fault = Fault(WRITER, f"the log writer failed: {logger.error}", loop.sim_time())
+
+
+def _result(loop: HapticLoop, spec: DriveSpec, base: dict) -> DriveResult:
+    """Finish the log (to ``out``, or ``fault_out`` after a fault) and say what happened."""
+    if loop.logger.error is not None and loop.fault is None:
+        loop.fault = Fault(WRITER, f"the log writer failed: {loop.logger.error}", loop.sim_time())
     timing = loop.stats.summary()
     timing.update(
         cpu_share_loop=loop.cpu_s / loop.wall_s if loop.wall_s > 0 else 0.0,
@@ -394,58 +398,75 @@ def run_drive(
     fault = loop.fault
     end_reason = fault.kind if fault is not None else (loop.end_reason or DURATION)
     update = {
-        "completed": bool(s["done"]),
-        "duration_s": float(s["t"]),
-        "steps": int(s["k"]),
-        "collisions": int(s["n_collisions"]),
+        **record.drive_summary(loop.trial.state[0], loop.device.hand_source),
         "lane_changes": loop.lane_changes,
         "end_reason": end_reason,
         "fault": fault.as_dict() if fault else None,
         "timing": timing,
-        "safety": limiter.as_dict(),
+        "safety": loop.limiter.as_dict(),
     }
-    if device.hand_source == VIRTUAL:
-        update["driver_lane_changes"] = int(s["lane_changes"])
-    target = out if fault is None or fault_out is None else fault_out
-    path = finalize(stream, target, update)
-    meta_out = {**base, **update}
-    return DriveResult(path, meta_out, fault, end_reason, timing, loop.stats.periods(), loop.lane_changes)
+    target = spec.out if fault is None or spec.fault_out is None else spec.fault_out
+    path = finalize(spec.stream, target, update)
+    return DriveResult(
+        path, {**base, **update}, fault, end_reason, timing, loop.stats.periods(), loop.lane_changes
+    )
 
 
-def _frames(loop: HapticLoop, view, rig: RigConfig, kind: str, condition: str, allow_next: bool) -> None:
+def _publish(loop: HapticLoop, feed: LiveFeed | None, recent: dict) -> None:
+    """One sample of the live signals to the feed; its stop key is a stop-key fault."""
+    if feed is None:
+        return
+    feed.push(record.live_sample(loop.trial.state[0]), recent | {"motor": loop.motor, "steps": loop.steps})
+    if feed.stop_requested:
+        loop.set_fault(Fault(STOP_KEY, "the experimenter's stop key was pressed", loop.sim_time()))
+
+
+def _feed_until_done(loop: HapticLoop, spec: DriveSpec, feed: LiveFeed | None) -> None:
+    """Headless: wait for the loop, feeding the live view at its rate."""
+    period = 1.0 / (feed.rate_hz if feed is not None else 20.0)
+    last_timing, recent = 0.0, recent_timing(loop)
+    while not loop.finished.wait(period):
+        now = time.perf_counter()
+        if now - last_timing > 0.5:
+            recent, last_timing = recent_timing(loop), now
+        _publish(loop, feed, recent)
+
+
+def _handle_view_actions(loop: HapticLoop, view, spec: DriveSpec) -> None:
+    for action in view.poll(loop.device.handle_event):
+        if action == "quit":
+            loop.set_fault(Fault(WINDOW_CLOSED, "the window was closed", loop.sim_time()))
+        elif action == "stop":
+            loop.set_fault(Fault(STOP_KEY, "the stop key (Esc) was pressed", loop.sim_time()))
+        elif action == "next" and spec.allow_next:
+            loop.request_stop(NEXT)
+
+
+def _frames(loop: HapticLoop, view, rig: RigConfig, spec: DriveSpec, feed: LiveFeed | None) -> None:
     """The picture at ``frame_rate_hz`` on this (the main) thread until the drive ends."""
     period = 1.0 / rig.loop.frame_rate_hz
-    device = loop.device
+    device, trial, c = loop.device, loop.trial, loop.c
     device.set_window_size(view.width, view.height)
-    trial = loop.trial
-    p = trial.params[0]
-    speed_kph = float(p["speed_mps"]) * 3.6
-    simulated_wheel = device.hand_source != MEASURED_WHEEL
-    next_frame = time.perf_counter()
-    recent = _recent_timing(loop)
-    last_timing = next_frame
+    simulated_wheel = device.hand_source != HandSource.MEASURED_WHEEL
+    next_frame = last_timing = time.perf_counter()
+    recent = recent_timing(loop)
     snap = trial.state.copy()
     while loop.thread.is_alive():
-        for action in view.poll(device.handle_event):
-            if action == "quit":
-                loop.set_fault(Fault(WINDOW_CLOSED, "the window was closed", loop.sim_time()))
-            elif action == "stop":
-                loop.set_fault(Fault(STOP_KEY, "the stop key (Esc) was pressed", loop.sim_time()))
-            elif action == "next" and allow_next:
-                loop.request_stop(NEXT)
+        _handle_view_actions(loop, view, spec)
         snap[:] = trial.state
-        s = snap[0]
-        view.draw_scene(s, p, trial.traffic)
+        sample = record.live_sample(snap[0])
+        view.draw_scene(snap[0], c, trial.traffic)
         view.draw_hud(
-            speed_kph,
-            float(s["theta"]) if simulated_wheel else None,
-            float(s["hand_tau"]) if device.hand_source == HAND_TORQUE else None,
+            c.speed_mps * 3.6,
+            sample["theta"] if simulated_wheel else None,
+            sample["hand_tau"] if device.hand_source == HandSource.HAND_TORQUE else None,
         )
         now = time.perf_counter()
         if now - last_timing > 0.5:
-            recent, last_timing = _recent_timing(loop), now
-        view.draw_overlay(overlay_info(loop, kind, condition, recent) | {"state": int(s["status"])})
+            recent, last_timing = recent_timing(loop), now
+        view.draw_overlay(overlay_info(loop, spec, recent, sample))
         view.present()
+        _publish(loop, feed, recent)
         next_frame += period
         delay = next_frame - time.perf_counter()
         if delay > 0:

@@ -34,11 +34,13 @@ import numpy as np
 from coopsteer import __version__
 from coopsteer.config import ConfigError, Settings
 from coopsteer.driver.population import Participant, sample
+from coopsteer.realtime import timing
 from coopsteer.realtime.clock import summarise
-from coopsteer.realtime.config import RigConfig
+from coopsteer.realtime.config import ParticipantInfo, RigConfig
 from coopsteer.realtime.devices.base import Device
 from coopsteer.realtime.logger import STREAM_SUFFIX, recover
-from coopsteer.realtime.loop import NEXT, DriveResult, run_drive
+from coopsteer.realtime.loop import NEXT, DriveHooks, DriveResult, DriveSpec, run_drive
+from coopsteer.realtime.questionnaire import AnswerSource, QuestionnaireAborted, score
 from coopsteer.realtime.safety import INTERRUPTED, STOP_KEY, WINDOW_CLOSED, Fault
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import read_parquet
@@ -74,6 +76,10 @@ class SessionPlan:
     condition: str = "gain_tuned"
     duration_s: float | None = None
     headless: bool = False
+    out: Path = Path("results/drive")
+    resume: bool = False
+    strict: bool = False
+    info: ParticipantInfo | None = None
 
     @property
     def free(self) -> bool:
@@ -111,6 +117,7 @@ class SessionPlan:
             "rig": self.rig.model_dump(mode="json"),
             "scenario_def": self.scenario.model_dump(mode="json"),
             "participants": [{"id": self.pid} if person else self.participant_params().as_dict()],
+            "participant_info": self.info.model_dump(mode="json") if self.info else None,
             "design": [
                 {
                     "scenario": self.scenario.name,
@@ -187,22 +194,57 @@ class SessionStopped(Exception):
         self.fault = fault
 
 
+QUESTIONNAIRE_SUFFIX = ".questionnaire.json"
+
+
+def questionnaire_path(log: Path) -> Path:
+    """Where the answers given after the drive logged at ``log`` are kept: beside it."""
+    return log.with_name(log.stem + QUESTIONNAIRE_SUFFIX)
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One drive of the protocol: its kind and condition, the scenario, where its log goes."""
+
+    kind: str
+    condition: str
+    scenario: Scenario
+    out: Path
+    fault_out: Path | None = None
+    stop_on_done: bool = True
+    duration_s: float | None = None
+    position: int | None = None
+    title: str = ""
+
+
+_LINES = {
+    "familiarisation": ["Drive on the empty road to get used to the wheel."],
+    "practice": ["Practice: drive and overtake as you like."],
+    "measured": ["Measured drive: overtake the slower vehicles as you like."],
+    "free": ["Free drive."],
+}
+
+
 @dataclass
 class Session:
-    """Runs a :class:`SessionPlan` into a folder with one device and (optionally) a view."""
+    """Runs a :class:`SessionPlan` into ``plan.out`` with one device and (optionally) a view.
+
+    ``hooks`` observe every drive (the live view's feed, fault injection in tests); ``answers``
+    gives the questionnaire after each measured drive (None: no questionnaire).
+    """
 
     plan: SessionPlan
-    out: Path
     device: Device
     view: object | None = None
-    resume: bool = False
-    on_start: object | None = None
+    hooks: DriveHooks = field(default_factory=DriveHooks)
+    answers: AnswerSource | None = None
     echo: object = print
     results: list[DriveResult] = field(default_factory=list)
+    floor: dict | None = None
 
     def __post_init__(self) -> None:
-        self.out = Path(self.out)
-        self.manifest = prepare_folder(self.out, self.plan, self.resume)
+        self.out = Path(self.plan.out)
+        self.manifest = prepare_folder(self.out, self.plan, self.plan.resume)
         self.n_drives = 0
 
     # -- folder -------------------------------------------------------------------------
@@ -210,43 +252,63 @@ class Session:
         self.manifest["status"] = status
         _write_json(self.out / MANIFEST, self.manifest)
 
-    def _save_timing(self) -> None:
+    def timing_summary(self) -> dict:
+        """The loop's timing over every drive so far, the floor, and the verdict."""
         periods = [r.periods for r in self.results if r.periods.size]
         dt = float(self.plan.settings.sim.dt_s)
-        overrun = self.plan.rig.loop.overrun_ms * 1e-3
+        loop = self.plan.rig.loop
         all_periods = np.concatenate(periods) if periods else np.zeros(0)
-        summary = summarise(all_periods, np.zeros(0), dt, overrun)
+        summary = summarise(all_periods, np.zeros(0), dt, loop.overrun_ms * 1e-3)
         cpu = [r.timing.get("cpu_share_loop", 0.0) * r.timing.get("wall_s", 0.0) for r in self.results]
         wall = sum(r.timing.get("wall_s", 0.0) for r in self.results)
         summary.pop("late_p99_ms", None)
         summary.pop("late_max_ms", None)
         summary["cpu_share_loop"] = sum(cpu) / wall if wall else 0.0
-        summary["drives"] = [
-            {
-                "kind": r.meta.get("kind"),
-                "condition": r.meta.get("condition"),
-                "log": str(r.path.relative_to(self.out)) if r.path else None,
-                "end_reason": r.end_reason,
-                **r.timing,
-            }
-            for r in self.results
-        ]
-        _write_json(self.out / TIMING, summary)
+        summary["floor"] = self.floor
+        summary.update(timing.verdict(summary, self.floor, loop.stall_limit_ms))
+        summary["drives"] = [self._drive_timing(r) for r in self.results]
+        return summary
+
+    def _drive_timing(self, r: DriveResult) -> dict:
+        log = str(r.path.relative_to(self.out)) if r.path else None
+        head = {"kind": r.meta.get("kind"), "condition": r.meta.get("condition"), "log": log}
+        return head | {"end_reason": r.end_reason, **r.timing}
+
+    def _save_timing(self) -> None:
+        _write_json(self.out / TIMING, self.timing_summary())
+
+    def measure_floor(self) -> dict | None:
+        """The machine's clock floor (the bare clock for ``loop.floor_s``), before anything is written.
+
+        With ``plan.strict`` and a person at the wheel, a failing floor refuses the session
+        (:class:`ConfigError`, nothing written).
+        """
+        loop = self.plan.rig.loop
+        if loop.floor_s <= 0:
+            return None
+        self.echo(f"measuring the machine's clock floor ({loop.floor_s:g} s, the clock alone) ...")
+        self.floor = timing.measure_floor(loop.floor_s, loop, float(self.plan.settings.sim.dt_s))
+        refusal = timing.floor_refusal(self.floor, loop.stall_limit_ms)
+        if refusal and self.plan.strict and self.device.hand_source != VIRTUAL and not self.plan.free:
+            raise ConfigError(refusal)
+        return self.floor
 
     # -- one drive ----------------------------------------------------------------------
-    def _trial(self, condition: str, scenario: Scenario, duration_s: float | None) -> Trial:
+    def _trial(self, leg: Leg) -> Trial:
         return Trial(
-            self.plan.settings.with_condition(condition),
+            self.plan.settings.with_condition(leg.condition),
             self.plan.participant_params(),
-            scenario,
+            leg.scenario,
             self.plan.seed,
             hand_source=self.device.hand_source,
-            duration_s=duration_s,
+            duration_s=leg.duration_s,
         )
 
     def _pause(self, title: str, lines: list[str], experimenter: list[str]) -> None:
         """Wait on the pause screen for Space (Esc or closing the window ends the session)."""
         self.echo(f"- {title}")
+        if self.hooks.feed is not None:
+            self.hooks.feed.set_progress(title)
         if self.view is None:
             return
         while True:
@@ -261,59 +323,44 @@ class Session:
                     raise SessionStopped(Fault(WINDOW_CLOSED, "the window was closed at the pause screen"))
             time.sleep(1 / 30)
 
-    def drive(
-        self,
-        kind: str,
-        condition: str,
-        scenario: Scenario,
-        out: Path,
-        fault_out: Path | None,
-        stop_on_done: bool = True,
-        duration_s: float | None = None,
-        position: int | None = None,
-        title: str = "",
-    ) -> DriveResult:
-        """Pause screen, then one drive; its log at ``out`` (or ``fault_out`` after a fault)."""
-        self.n_drives += 1
-        person = self.device.hand_source != VIRTUAL
-        lines = {
-            "familiarisation": ["Drive on the empty road to get used to the wheel."],
-            "practice": ["Practice: drive and overtake as you like."],
-            "measured": ["Measured drive: overtake the slower vehicles as you like."],
-            "free": ["Free drive."],
-        }[kind]
-        self._pause(
-            title or f"Drive {self.n_drives}",
-            lines,
-            [f"{kind}  condition {condition}  scenario {scenario.name}  participant {self.plan.pid}"],
-        )
-        trial = self._trial(condition, scenario, duration_s)
+    def _spec(self, leg: Leg, trial: Trial) -> DriveSpec:
         meta = trial.metadata()
-        if person:
+        if self.device.hand_source != VIRTUAL:
             meta["participant_params"] = None
-        meta.update(position=position, kind=kind)
-        stream = self.out / STREAMS / (out.stem + STREAM_SUFFIX)
-        result = run_drive(
-            trial,
-            self.device,
-            self.plan.rig,
-            stream,
-            out,
-            fault_out,
+        meta.update(position=leg.position, kind=leg.kind)
+        return DriveSpec(
+            stream=self.out / STREAMS / (leg.out.stem + STREAM_SUFFIX),
+            out=leg.out,
+            fault_out=leg.fault_out,
+            kind=leg.kind,
+            condition=leg.condition,
+            stop_on_done=leg.stop_on_done,
+            allow_next=leg.kind in ("practice", "familiarisation"),
             meta=meta,
-            view=self.view,
-            kind=kind,
-            stop_on_done=stop_on_done,
-            allow_next=kind in ("practice", "familiarisation"),
-            on_start=self.on_start,
         )
+
+    def drive(self, leg: Leg) -> DriveResult:
+        """Pause screen, then one drive; its log at ``leg.out`` (or ``leg.fault_out`` after a fault)."""
+        self.n_drives += 1
+        who = f"{leg.kind} condition {leg.condition} scenario {leg.scenario.name} participant {self.plan.pid}"
+        self._pause(leg.title or f"Drive {self.n_drives}", _LINES[leg.kind], [who])
+        trial = self._trial(leg)
+        result = run_drive(trial, self.device, self.plan.rig, self._spec(leg, trial), self.view, self.hooks)
+        self._record(leg, result)
+        if result.fault is not None:
+            raise SessionStopped(result.fault)
+        return result
+
+    def _record(self, leg: Leg, result: DriveResult) -> None:
+        """Note the drive in the manifest and the timing file; say what happened."""
         self.results.append(result)
+        log = str(result.path.relative_to(self.out))
         self.manifest["drives"].append(
             {
-                "kind": kind,
-                "condition": condition,
-                "position": position,
-                "log": str(result.path.relative_to(self.out)),
+                "kind": leg.kind,
+                "condition": leg.condition,
+                "position": leg.position,
+                "log": log,
                 "end_reason": result.end_reason,
                 "lane_changes": result.lane_changes,
                 "duration_s": result.meta.get("duration_s"),
@@ -323,30 +370,52 @@ class Session:
         self._save_manifest("running")
         self._save_timing()
         self.echo(
-            f"  {kind} {condition}: {result.end_reason} after {result.meta.get('duration_s', 0):.1f} s, "
-            f"log {result.path.relative_to(self.out)}"
+            f"  {leg.kind} {leg.condition}: {result.end_reason} after "
+            f"{result.meta.get('duration_s', 0):.1f} s, log {log}"
         )
-        if result.fault is not None:
-            raise SessionStopped(result.fault)
-        return result
+
+    def questionnaire(self, condition: str, log: Path, position: int | None) -> Path | None:
+        """Ask the questionnaire about the drive logged at ``log``; keep the answers beside it."""
+        if self.answers is None or not self.plan.rig.questionnaire.enabled:
+            return None
+        self._pause("Questionnaire", ["A few questions about the drive you have just made."], [condition])
+        context = {"condition": condition, "participant": self.plan.pid, "position": position}
+        try:
+            answers = self.answers.ask(context)
+        except QuestionnaireAborted as exc:
+            raise SessionStopped(Fault(STOP_KEY, str(exc))) from None
+        path = questionnaire_path(log)
+        record = {
+            **context,
+            "scenario": self.plan.scenario.name,
+            "log": log.name,
+            "answers": answers,
+            "scores": score(answers),
+            "answered_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        }
+        _write_json(path, record)
+        self.manifest.setdefault("questionnaires", {})[log.name] = str(path.relative_to(self.out))
+        self._save_manifest("running")
+        self.echo(
+            f"  questionnaire {condition}: raw TLX {record['scores']['tlx_raw']:.1f} "
+            f"-> {path.relative_to(self.out)}"
+        )
+        return path
 
     # -- the protocol -------------------------------------------------------------------
     def run(self) -> dict:
         """Run every drive not yet done; return a summary. :class:`SessionStopped` on a fault."""
         out, plan = self.out, self.plan
         (out / "logs").mkdir(parents=True, exist_ok=True)
-        recovered = recover(out, STREAMS, "aborted")
-        for path in recovered:
+        for path in recover(out, STREAMS, "aborted"):
             self.echo(f"recovered the log of an interrupted drive: {path.relative_to(out)}")
         self._save_manifest("running")
-        name, pid = plan.scenario.name, plan.pid
-        proto = plan.rig.protocol
         stamp = time.strftime("%Y%m%dT%H%M%S")
         try:
             if plan.free:
                 self._logged_drive("free", plan.condition, 0, "Free drive", stamp)
             else:
-                self._protocol(proto, name, pid, stamp)
+                self._protocol(stamp)
         except KeyboardInterrupt:
             self._save_manifest("stopped")
             raise SessionStopped(Fault(INTERRUPTED, "interrupted (Ctrl-C) between drives")) from None
@@ -362,73 +431,92 @@ class Session:
             self._thanks()
         return {"drives": len(self.results), "folder": str(out)}
 
-    def _protocol(self, proto, name: str, pid: str, stamp: str) -> None:
-        out, plan = self.out, self.plan
-        order = plan.order()
-        todo = [c for c in order if not measured_done(out / "logs" / log_name(name, pid, c))]
-        if not todo:
-            self.echo("every measured drive of this session is already done")
-            return
-        if proto.familiarisation_s > 0 and not any(
+    def _familiarisation(self) -> None:
+        plan, proto = self.plan, self.plan.rig.protocol
+        if proto.familiarisation_s <= 0 or any(
             d["kind"] == "familiarisation" for d in self.manifest["drives"]
         ):
-            empty = plan.scenario.model_copy(
-                update={"vehicle": (), "max_duration_s": proto.familiarisation_s}
-            )
-            dur = min(proto.familiarisation_s, plan.duration_s or proto.familiarisation_s)
-            stem = Path(log_name(name, pid, "none")).stem.removesuffix("-none")
-            self.drive(
+            return
+        empty = plan.scenario.model_copy(update={"vehicle": (), "max_duration_s": proto.familiarisation_s})
+        stem = Path(log_name(plan.scenario.name, plan.pid, "none")).stem.removesuffix("-none")
+        path = self.out / "practice" / f"{stem}-familiarisation.parquet"
+        dur = min(proto.familiarisation_s, plan.duration_s or proto.familiarisation_s)
+        self.drive(
+            Leg(
                 "familiarisation",
                 "none",
                 empty,
-                out / "practice" / f"{stem}-familiarisation.parquet",
-                None,
+                path,
                 stop_on_done=False,
                 duration_s=dur,
                 title="Familiarisation",
             )
-        for position, cond in enumerate(order):
-            if cond not in todo:
-                continue
-            stem = Path(log_name(name, pid, cond)).stem
-            lane_changes, n = 0, 0
-            while (
-                proto.practice_lane_changes > 0
-                and lane_changes < proto.practice_lane_changes
-                and n < proto.max_practice_drives
-            ):
-                n += 1
-                path = out / "practice" / f"{stem}-practice{n}-{stamp}.parquet"
-                res = self.drive(
+        )
+
+    def _practice(self, cond: str, position: int, stamp: str) -> None:
+        """Practice drives of ``cond`` until enough lane changes (or N), at most ``max_practice_drives``."""
+        plan, proto = self.plan, self.plan.rig.protocol
+        stem = Path(log_name(plan.scenario.name, plan.pid, cond)).stem
+        lane_changes, n = 0, 0
+        while (
+            proto.practice_lane_changes > 0
+            and lane_changes < proto.practice_lane_changes
+            and n < proto.max_practice_drives
+        ):
+            n += 1
+            path = self.out / "practice" / f"{stem}-practice{n}-{stamp}.parquet"
+            title = f"Condition {position + 1} of 3: practice {n}"
+            res = self.drive(
+                Leg(
                     "practice",
                     cond,
                     plan.scenario,
                     path,
-                    None,
                     duration_s=plan.duration_s,
                     position=position,
-                    title=f"Condition {position + 1} of 3: practice {n}",
+                    title=title,
                 )
-                lane_changes += res.lane_changes
-                if res.end_reason == NEXT:
-                    break
-            self._logged_drive(
+            )
+            lane_changes += res.lane_changes
+            if res.end_reason == NEXT:
+                break
+
+    def _protocol(self, stamp: str) -> None:
+        plan = self.plan
+        logs = {c: self.out / "logs" / log_name(plan.scenario.name, plan.pid, c) for c in plan.order()}
+        todo = [c for c, path in logs.items() if not measured_done(path)]
+        for position, cond in enumerate(plan.order()):  # answers missing after a stop: ask them first
+            if cond not in todo and not questionnaire_path(logs[cond]).exists():
+                self.questionnaire(cond, logs[cond], position)
+        if not todo:
+            self.echo("every measured drive of this session is already done")
+            return
+        self._familiarisation()
+        for position, cond in enumerate(plan.order()):
+            if cond not in todo:
+                continue
+            self._practice(cond, position, stamp)
+            result = self._logged_drive(
                 "measured", cond, position, f"Condition {position + 1} of 3: measured drive", stamp
             )
+            self.questionnaire(cond, result.path, position)
 
     def _logged_drive(self, kind: str, cond: str, position: int, title: str, stamp: str) -> DriveResult:
         """A drive whose log goes to ``logs/``, or after a fault to ``aborted/`` with ``stamp``."""
         plan = self.plan
         name = log_name(plan.scenario.name, plan.pid, cond)
+        fault_out = self.out / "aborted" / f"{Path(name).stem}-{stamp}.parquet"
         return self.drive(
-            kind,
-            cond,
-            plan.scenario,
-            self.out / "logs" / name,
-            self.out / "aborted" / f"{Path(name).stem}-{stamp}.parquet",
-            duration_s=plan.duration_s,
-            position=position,
-            title=title,
+            Leg(
+                kind,
+                cond,
+                plan.scenario,
+                self.out / "logs" / name,
+                fault_out,
+                duration_s=plan.duration_s,
+                position=position,
+                title=title,
+            )
         )
 
     def _thanks(self) -> None:
@@ -437,6 +525,36 @@ class Session:
         self.view.draw_pause("The session is complete", ["Thank you."], None)
         self.view.present()
         time.sleep(0.5)
+
+
+def run_session(
+    plan: SessionPlan,
+    device: Device,
+    view=None,
+    answers: AnswerSource | None = None,
+    hooks: DriveHooks | None = None,
+    echo=print,
+) -> Session:
+    """Run the session (or free drive) of ``plan`` with ``device`` (opened here, closed at the end).
+
+    Before anything is written: the folder is checked and the machine's clock floor measured
+    (``--strict`` refuses a failing floor with a person at the wheel). Then every drive not yet
+    done is run into ``plan.out``; the timing verdict goes to ``timing.json`` and to ``echo``.
+    ``view`` is the driver's window (None: headless); ``answers`` the questionnaire's source.
+    Raises :class:`SessionStopped` after a fault (the logs so far are kept; ``resume`` continues).
+    """
+    session = Session(plan, device, view, hooks or DriveHooks(), answers, echo)
+    session.measure_floor()
+    device.open()
+    try:
+        session.run()
+    finally:
+        device.close()
+        if session.results:
+            summary = session.timing_summary()
+            for line in timing.describe(summary, session.floor, summary):
+                echo(line)
+    return session
 
 
 def build_outputs_if_available(folder: Path, echo=print) -> bool:

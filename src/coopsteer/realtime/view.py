@@ -347,14 +347,17 @@ class View:
             parts.append(face([x0] * 4, [ya, yb, yb, ya], [0.65, 0.65, 0.85, 0.85], (200, 20, 20)))
         self._geometry(np.concatenate(parts))
 
-    def visible_vehicles(self, s, p, traffic) -> list[tuple[int, float, float, float]]:
-        """(index, CG x, CG y, length) of the other vehicles ahead and within sight, farthest first."""
+    def visible_vehicles(self, s, road, traffic) -> list[tuple[int, float, float, float]]:
+        """(index, CG x, CG y, length) of the other vehicles ahead and within sight, farthest first.
+
+        ``road`` is the trial's :class:`coopsteer.realtime.record.TrialConstants`.
+        """
         out = []
         for i in range(traffic.shape[0]):
             xv = float(vehicle_x(traffic, i, float(s["t"]), float(s["x"])))
             dx = xv - float(s["x"])
-            if abs(dx) < float(p["visibility"]) and dx + 0.5 * traffic[i]["length"] > NEAR_M:
-                yv = float(p["side"]) * float(p["lane_width"]) * int(traffic[i]["lane"])
+            if abs(dx) < road.visibility_m and dx + 0.5 * traffic[i]["length"] > NEAR_M:
+                yv = road.side * road.lane_width_m * int(traffic[i]["lane"])
                 out.append((i, xv, yv, float(traffic[i]["length"])))
         return sorted(out, key=lambda v: -v[1])
 
@@ -383,14 +386,14 @@ class View:
         s.SDL_SetRenderDrawColor(self.renderer, *rgba)
         s.SDL_RenderFillRect(self.renderer, s.SDL_Rect(int(x), int(y), int(w), int(h)))
 
-    def draw_scene(self, s, p, traffic) -> None:
-        """The driver's view for state record ``s`` with params ``p`` and the traffic array."""
+    def draw_scene(self, s, road, traffic) -> None:
+        """The driver's view for state record ``s``, the trial's constants ``road`` and the traffic."""
         self.clear(GRASS)
         self._sky()
         cam = self.camera(float(s["x"]), float(s["y"]), float(s["psi"]))
-        self._draw_road(cam, float(p["lane_width"]), float(p["side"]), int(p["n_lanes"]))
+        self._draw_road(cam, road.lane_width_m, road.side, road.n_lanes)
         self._horizon_haze()
-        for i, xv, yv, length in self.visible_vehicles(s, p, traffic):
+        for i, xv, yv, length in self.visible_vehicles(s, road, traffic):
             self._draw_vehicle(cam, xv, yv, length, VEHICLE_COLOURS[i % len(VEHICLE_COLOURS)])
 
     def draw_hud(self, speed_kph: float, theta: float | None = None, hand_tau: float | None = None) -> None:

@@ -6,9 +6,15 @@ angle and the commanded motor torque, with the wheel's inertia, damping, dry fri
 latency identified by ``coopsteer wheel calibrate`` (the ``[sdl]`` table of the rig file).
 
 The motor is one SDL haptic *constant-force* effect of infinite length, started once and
-updated every tick with the new level (``level = ffb_sign * tau / full_scale_nm * 32767``);
-SDL's autocentre is switched off so that only our torque acts. Zero torque is level 0 and
-then stopping the effect.
+updated with a new level (``level = ffb_sign * tau / full_scale_nm * 32767``) at most
+``effect_rate_hz`` times a second (:class:`EffectUpdater`), decoupled from the 1 kHz loop: between
+updates the device holds the latest level sent, and the observer uses that held torque. SDL's
+tracker reports Logitech G920/G923 force feedback that stops working from SDL 2.30.0 when a
+constant effect is updated every frame (libsdl-org/SDL #12947), and DirectInput updates that send
+more parameter reports than the magnitude and degrade force feedback (#12511): the fewer updates
+a wheel gets, the safer, and ``coopsteer wheel selftest`` measures the rate a wheel honours. SDL's
+autocentre is switched off so that only our torque acts. Zero torque is level 0 at once (never
+delayed by the rate) and then stopping the effect.
 
 The haptic part is behind :class:`SdlHaptic` so that a test can put a simulated wheel
 (:class:`coopsteer.realtime.devices.simulated.SimulatedHaptic`) behind a virtual SDL
@@ -18,6 +24,7 @@ joystick in its place.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 
 from coopsteer.realtime import sdl as _sdl
@@ -33,6 +40,46 @@ def torque_to_level(tau_nm: float, full_scale_nm: float, ffb_sign: int = 1) -> i
     """The constant-force level (-32767..32767) for a motor torque [N*m]."""
     level = round(ffb_sign * tau_nm / full_scale_nm * LEVEL_MAX)
     return int(min(max(level, -LEVEL_MAX), LEVEL_MAX))
+
+
+def level_to_torque(level: int, full_scale_nm: float, ffb_sign: int = 1) -> float:
+    """The motor torque [N*m] a constant-force level stands for (the inverse of :func:`torque_to_level`)."""
+    return ffb_sign * level / LEVEL_MAX * full_scale_nm
+
+
+class EffectUpdater:
+    """Sends the latest constant-force level to a haptic at most ``rate_hz`` times a second.
+
+    :meth:`offer` is called every loop tick with the wanted level: it is sent when it differs
+    from the held one and at least ``1 / rate_hz`` has passed since the last update (on
+    ``clock``, or the time given); otherwise the device keeps the level it holds. :meth:`zero`
+    sends zero at once and stops the effect (safety is never rate limited).
+    """
+
+    def __init__(self, haptic, rate_hz: float, clock: Callable[[], float] = time.perf_counter):
+        self.haptic = haptic
+        self.min_interval_s = 1.0 / rate_hz
+        self.clock = clock
+        self.level = 0
+        self.last_s = -math.inf
+        self.updates = 0
+
+    def offer(self, level: int, now_s: float | None = None) -> bool:
+        """Send ``level`` if it is new and the rate allows; True if it was sent."""
+        now = self.clock() if now_s is None else now_s
+        if level != self.level and now - self.last_s >= self.min_interval_s:
+            self.haptic.play(level)
+            self.level, self.last_s = level, now
+            self.updates += 1
+            return True
+        self.haptic.keep()
+        return False
+
+    def zero(self) -> None:
+        """Zero torque now and stop the effect; the next level may follow at once."""
+        self.haptic.play(0)
+        self.haptic.stop()
+        self.level, self.last_s = 0, -math.inf
 
 
 def constant_effect(level: int):
@@ -70,6 +117,29 @@ def list_joysticks() -> list[dict]:
             }
         )
         s.SDL_JoystickClose(js)
+    return out
+
+
+#: Force-feedback features reported by ``wheel list`` (SDL_HAPTIC_* flag names, lower case).
+FEATURES = ("constant", "sine", "spring", "damper", "friction", "inertia", "gain", "autocenter")
+
+
+def joystick_capabilities() -> list[dict]:
+    """Every joystick SDL sees with its axes, buttons and force-feedback features (``effects``)."""
+    s = _sdl.sdl()
+    out = []
+    for j in list_joysticks():
+        js = s.SDL_JoystickOpen(j["index"])
+        effects = []
+        if js and j["force_feedback"]:
+            h = s.SDL_HapticOpenFromJoystick(js)
+            if h:
+                query = s.SDL_HapticQuery(h)
+                effects = [f for f in FEATURES if query & getattr(s, f"SDL_HAPTIC_{f.upper()}")]
+                s.SDL_HapticClose(h)
+        out.append(j | {"buttons": s.SDL_JoystickNumButtons(js) if js else 0, "effects": effects})
+        if js:
+            s.SDL_JoystickClose(js)
     return out
 
 
@@ -119,6 +189,9 @@ class SdlHaptic:
                 raise DeviceLost(f"force feedback start failed ({_sdl.error()})")
             self.running = True
 
+    def keep(self) -> None:
+        """Hold the level already sent (the device plays it on; nothing to send)."""
+
     def stop(self) -> None:
         s = self._s
         self.effect.constant.level = 0
@@ -144,7 +217,7 @@ class SdlWheel(Device):
     dt:
         Loop period [s].
     haptic_factory:
-        ``(joystick, name) -> haptic`` with ``play(level)``, ``stop()``, ``close()``;
+        ``(joystick, name) -> haptic`` with ``play(level)``, ``keep()``, ``stop()``, ``close()``;
         :class:`SdlHaptic` by default.
     """
 
@@ -160,6 +233,7 @@ class SdlWheel(Device):
         self.quantum = math.radians(cfg.range_deg) / 65535.0
         self.js = None
         self.haptic = None
+        self.effects: EffectUpdater | None = None
         self.joystick_name = ""
         self.observer = WheelObserver(
             cfg.inertia_kgm2,
@@ -212,6 +286,7 @@ class SdlWheel(Device):
         except DeviceError:
             s.SDL_JoystickClose(self.js)
             raise
+        self.effects = EffectUpdater(self.haptic, self.cfg.effect_rate_hz)
         self.observer.reset(self.read_angle())
 
     def read_angle(self) -> float:
@@ -232,28 +307,34 @@ class SdlWheel(Device):
     def sense(self, s) -> None:
         theta = self.read_angle()
         ob = self.observer
-        ob.update(self.last_command, theta)
+        ob.update(self.held_torque(), theta)
         s["meas_theta"] = theta
         s["meas_theta_dot"] = ob.x[1]
         s["meas_tau_c"] = ob.x[2]
 
+    def held_torque(self) -> float:
+        """The torque the device holds now: the last level sent [N*m]."""
+        level = self.effects.level if self.effects is not None else 0
+        return level_to_torque(level, self.cfg.full_scale_nm, self.cfg.ffb_sign)
+
     def _send(self, tau_nm: float) -> None:
         level = torque_to_level(tau_nm, self.cfg.full_scale_nm, self.cfg.ffb_sign)
         if level == 0 and tau_nm == 0.0 and self._safe:
-            self.haptic.play(0)
-            self.haptic.stop()
+            self.effects.zero()
             return
-        self.haptic.play(level)
+        self.effects.offer(level)
 
-    def play_raw(self, tau_nm: float) -> None:
-        """Command torque without the observer or the safe latch (calibration only)."""
-        self.haptic.play(torque_to_level(tau_nm, self.cfg.full_scale_nm, self.cfg.ffb_sign))
+    def play_raw(self, tau_nm: float, now_s: float | None = None) -> float:
+        """Offer a torque without the observer or the safe latch (self-test, calibration); the held
+        torque after it [N*m]. ``now_s`` is the time for the update rate (default: the clock)."""
+        self.effects.offer(torque_to_level(tau_nm, self.cfg.full_scale_nm, self.cfg.ffb_sign), now_s)
+        return self.held_torque()
 
     def _close(self) -> None:
         s = _sdl.sdl()
         if self.haptic is not None:
             self.haptic.close()
-            self.haptic = None
+            self.haptic = self.effects = None
         if self.js is not None:
             s.SDL_JoystickClose(self.js)
             self.js = None

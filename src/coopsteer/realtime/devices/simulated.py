@@ -81,10 +81,14 @@ class SimulatedWheel:
 
 
 class SimulatedHaptic:
-    """Stands in for an SDL haptic device: each command moves a :class:`SimulatedWheel` by one
-    period and writes its angle to a virtual SDL joystick axis (``SDL_JoystickSetVirtualAxis``).
+    """Stands in for an SDL haptic device: each call (a new level, :meth:`play`, or the held one,
+    :meth:`keep`) moves a :class:`SimulatedWheel` by one period and writes its angle to a virtual
+    SDL joystick axis (``SDL_JoystickSetVirtualAxis``).
 
-    ``levels`` keeps every constant-force level played, so tests can check the last one.
+    ``levels`` keeps every level sent (one per update), so tests can check the last one and count
+    the updates. ``max_update_hz`` models a wheel that honours only so many updates a second: an
+    update sooner than that after the previous one makes its force drop out (zero), as SDL's
+    tracker reports for some Logitech wheels updated every frame (libsdl-org/SDL #12947).
     """
 
     def __init__(
@@ -95,8 +99,12 @@ class SimulatedHaptic:
         full_scale_nm: float = 2.2,
         ffb_sign: int = 1,
         axis_sign: int = -1,
+        max_update_hz: float | None = None,
     ):
         self.wheel = wheel
+        self.max_update_hz = max_update_hz
+        self.level = 0
+        self._since = math.inf  # periods since the last update
         self.joystick = joystick
         self.axis = axis
         self.full_scale_nm = full_scale_nm
@@ -113,13 +121,22 @@ class SimulatedHaptic:
             sdl2.SDL_JoystickSetVirtualAxis(self.joystick, self.axis, self.wheel.axis_value(self.axis_sign))
 
     def play(self, level: int) -> None:
-        """Play a constant force of ``level`` (-32767..32767) for one period."""
+        """Play a constant force of ``level`` (-32767..32767) from now on, and advance one period."""
         self.levels.append(level)
-        self.wheel.advance(self.ffb_sign * level / 32767.0 * self.full_scale_nm)
+        too_soon = self.max_update_hz is not None and self._since * self.wheel.dt < 1.0 / self.max_update_hz
+        self.level = 0 if too_soon and level != 0 else level
+        self._since = 0
+        self.keep()
+
+    def keep(self) -> None:
+        """Hold the level for one more period."""
+        self._since += 1
+        self.wheel.advance(self.ffb_sign * self.level / 32767.0 * self.full_scale_nm)
         self.publish()
 
     def stop(self) -> None:
         self.levels.append(0)
+        self.level = 0
         self.running = False
 
     def close(self) -> None:

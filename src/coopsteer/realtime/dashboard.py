@@ -1,0 +1,141 @@
+"""The experimenter's live view in the terminal (textual): traces, protocol progress, loop health, stop.
+
+``coopsteer drive --live`` runs the session on a worker thread and this dashboard on the main
+thread. About 30 times a second it draws the last ten seconds of tau_c, tau_das, theta, y, the
+cooperative status I-IV and the gain K as scrolling traces (textual sparklines, each with its
+current value), the protocol's progress (which drive of which condition), the loop's health
+(p99 and maximum period of the last second, overruns, the motor command) and the session's
+messages. **S** (or Esc, or Ctrl-C) is the stop key: the drive stops with zero torque at once
+(a stop-key fault; the log is kept and ``--resume`` continues the session). **Q** stops too
+and closes the dashboard when the session has ended.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from textual.app import App, ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.widgets import Footer, Header, Sparkline, Static
+
+from coopsteer.codes import Status
+from coopsteer.realtime.live import FEED_RATE_HZ, TRACES, LiveFeed
+from coopsteer.realtime.loop import DriveHooks
+
+
+def trace_label(name: str, values: list[float]) -> str:
+    """The label of a trace: its name, unit and current value (the status as I-IV)."""
+    if not values:
+        return f"{name:<8} [{TRACES[name]}]      -"
+    if name == "status":
+        code = int(values[-1])
+        roman = Status(code).roman if Status.I <= code <= Status.IV else "?"
+        return f"{name:<8} [{TRACES[name]}]  {roman:>6}"
+    return f"{name:<8} [{TRACES[name]}]  {values[-1]:+7.3f}"
+
+
+def health_text(health: dict, drive: dict) -> str:
+    """The loop's health and the current drive, one line."""
+    if not health:
+        return "loop: waiting for the first drive"
+    return (
+        f"{drive.get('kind', '')} {drive.get('condition', '')} on {drive.get('device', '')}   "
+        f"loop p99 {health.get('p99_ms', 0.0):.3f} ms  max {health.get('max_ms', 0.0):.2f} ms  "
+        f"overruns {health.get('overruns', 0)}   motor {health.get('motor', 0.0):+.2f} N*m   "
+        f"steps {health.get('steps', 0)}"
+    )
+
+
+class Dashboard(App):
+    """The live view of a :class:`LiveFeed`; ``work`` (if given) runs on a worker thread, and its
+    exception (if any) is kept in :attr:`error` for the caller."""
+
+    TITLE = "coopsteer drive: experimenter"
+    CSS = """
+    Sparkline { height: 2; width: 1fr; }
+    .label { width: 28; }
+    #progress { color: $accent; }
+    """
+    BINDINGS = [
+        Binding("s", "stop", "stop (zero torque)"),
+        Binding("escape", "stop", "stop", show=False),
+        Binding("ctrl+c", "stop", "stop", show=False, priority=True),
+        Binding("q", "quit_after_stop", "stop and quit"),
+    ]
+
+    def __init__(self, feed: LiveFeed, work: Callable[[], object] | None = None):
+        super().__init__()
+        self.feed, self.work = feed, work
+        self.error: BaseException | None = None
+        self.finished = False
+
+    def compose(self) -> ComposeResult:
+        yield Header()
+        yield Static("", id="progress")
+        yield Static("", id="health")
+        with Vertical():
+            for name in TRACES:
+                with Horizontal():
+                    yield Static(trace_label(name, []), id=f"label-{name}", classes="label")
+                    yield Sparkline([], id=f"trace-{name}")
+        yield Static("", id="messages")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.set_interval(1.0 / FEED_RATE_HZ, self.refresh_feed)
+        if self.work is not None:
+            self.run_worker(self._run_work, thread=True, exit_on_error=False)
+
+    def _run_work(self) -> None:
+        try:
+            self.work()
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller after the app ends
+            self.error = exc
+        finally:
+            self.finished = True
+            self.feed.message("the session has ended; Q closes this view")
+
+    def refresh_feed(self) -> None:
+        """Redraw everything from a snapshot of the feed."""
+        snap = self.feed.snapshot()
+        for name in TRACES:
+            values = snap["traces"][name]
+            self.query_one(f"#trace-{name}", Sparkline).data = values
+            self.query_one(f"#label-{name}", Static).update(trace_label(name, values))
+        self.query_one("#progress", Static).update(snap["progress"] or "starting")
+        self.query_one("#health", Static).update(health_text(snap["health"], snap["drive"]))
+        self.query_one("#messages", Static).update("\n".join(snap["messages"]))
+
+    def action_stop(self) -> None:
+        """The stop key: zero torque now, end the drive (a stop-key fault)."""
+        self.feed.request_stop()
+        self.feed.message("STOP pressed: zero torque commanded")
+
+    def action_quit_after_stop(self) -> None:
+        self.action_stop()
+        if self.finished or self.work is None:
+            self.exit()
+
+
+def run_with_dashboard(session: Callable[[DriveHooks, Callable[[str], None]], object], echo=print) -> object:
+    """Run ``session(hooks, echo)`` on a worker thread with the dashboard on this one.
+
+    The session's messages go to the dashboard and, once it closes, to ``echo``; an exception of
+    the session is raised here after the dashboard has closed.
+    """
+    feed = LiveFeed()
+    lines: list[str] = []
+
+    def say(text: str) -> None:
+        lines.append(text)
+        feed.message(text)
+
+    result: dict = {}
+    app = Dashboard(feed, lambda: result.update(value=session(DriveHooks(feed=feed), say)))
+    app.run()
+    for line in lines:
+        echo(line)
+    if app.error is not None:
+        raise app.error
+    return result.get("value")

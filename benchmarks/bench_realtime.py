@@ -1,15 +1,17 @@
 """Benchmark of the real-time loop: 60 s headless with the virtual device, at real pace.
 
-Runs what ``coopsteer drive --headless --device virtual --duration 60 --out DIR`` runs and checks
-the loop against its targets:
+Runs what ``coopsteer drive --headless --device virtual --duration 60 --out DIR`` runs, through
+the library (:func:`coopsteer.realtime.plan.drive_session`), after the machine's clock floor
+(``--baseline`` seconds of the bare clock), and checks the loop against its targets:
 
 - the rate is held: 1 kHz, as many ticks as milliseconds, mean period 1 ms;
 - p99 of the period error |period - 1 ms| <= 0.1 ms;
 - no period longer than 2 ms (no overrun);
 
-and reports the CPU share the haptic thread uses (sleep-then-spin included) and the whole
-process's. Because a virtual machine can take the CPU away from its guest, the hypervisor's
-steal time and the load average during the run are reported beside the figures.
+and reports the verdict of :mod:`coopsteer.realtime.timing`, the CPU share the haptic thread uses
+(sleep-then-spin included) and the whole process's (the floor's spin included). Because a
+virtual machine can take the CPU away from its guest, the hypervisor's steal time and the load
+average during the run are reported beside the figures.
 
 Usage::
 
@@ -28,8 +30,8 @@ import tempfile
 import time
 from pathlib import Path
 
-TARGET_P99_ERROR_MS = 0.1
-TARGET_OVERRUN_MS = 2.0
+from coopsteer.realtime.timing import TARGET_MAX_PERIOD_MS as TARGET_OVERRUN_MS
+from coopsteer.realtime.timing import TARGET_P99_ERROR_MS
 
 
 def cpu_times(cpu: int | None = None) -> tuple[float, float]:
@@ -53,34 +55,29 @@ def steal_share(before: tuple[float, float], after: tuple[float, float]) -> floa
     return (after[1] - before[1]) / total if total > 0 else 0.0
 
 
-def baseline(seconds: float) -> dict:
-    """The clock alone (no step, no device, no other thread) with the same thread settings:
-    what the machine itself allows."""
-    import threading
+def bench_rig(out: Path, base: Path | None, floor_s: float, patient: bool) -> Path:
+    """A rig file: ``base`` (or the defaults), the floor's length and, if ``patient``, a 1 s stall limit."""
+    from coopsteer.realtime.calibrate import write_rig
+    from coopsteer.realtime.config import load_rig, with_updates
 
-    from coopsteer.realtime.clock import PeriodicClock, PeriodStats, tune_thread
-    from coopsteer.realtime.config import LoopConfig
+    loop = {"floor_s": floor_s} | ({"stall_limit_ms": 1000.0} if patient else {})
+    path = out.parent / f"{out.name}-rig.toml"
+    write_rig(path, with_updates(load_rig(base), loop=loop), ["written by benchmarks/bench_realtime.py"])
+    return path
 
-    cfg = LoopConfig()
-    n = int(seconds * 1000)
-    out: dict = {}
 
-    def run():
-        granted = tune_thread(cfg.realtime_priority, cfg.priority, cfg.cpu if cfg.pin_cpu else None)
-        before = cpu_times(granted["cpu"])
-        clock, stats = (
-            PeriodicClock(1e-3, cfg.spin_us * 1e-6),
-            PeriodStats(n + 1, 1e-3, cfg.overrun_ms * 1e-3),
-        )
-        clock.start()
-        for _ in range(n):
-            stats.record(*clock.wait())
-        out.update(stats.summary(), steal_share_pinned_cpu=steal_share(before, cpu_times(granted["cpu"])))
+def drive(out: Path, rig: Path, duration_s: float) -> int:
+    """What ``coopsteer drive --headless --device virtual --duration S`` runs, through the library."""
+    from coopsteer.realtime.plan import DriveOptions, build_plan, drive_session
+    from coopsteer.realtime.session import SessionStopped
 
-    thread = threading.Thread(target=run)
-    thread.start()
-    thread.join()
-    return out
+    plan = build_plan(DriveOptions(device="virtual", headless=True, duration_s=duration_s, out=out, rig=rig))
+    try:
+        drive_session(plan)
+    except SessionStopped as stop:
+        print(f"the drive stopped early ({stop.fault.message}); its timing up to the fault follows")
+        return 1
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of driving (default 60)")
     parser.add_argument("--out", type=Path, default=None, help="result folder (default: a temporary one)")
     parser.add_argument(
-        "--baseline", type=float, default=10.0, help="seconds of the bare clock first (0: none)"
+        "--baseline", type=float, default=10.0, help="seconds of the bare clock (the floor) first (0: none)"
     )
     parser.add_argument("--rig", type=Path, default=None, help="rig settings file (default: the defaults)")
     parser.add_argument(
@@ -98,47 +95,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench-realtime-")) / "run"
-
-    import typer
-
-    from coopsteer.realtime.commands import drive
-
-    rig = args.rig
-    if args.patient:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        rig = out.parent / f"{out.name}-patient-rig.toml"
-        rig.write_text("[loop]\nstall_limit_ms = 1000.0\n")
-    base = baseline(args.baseline) if args.baseline > 0 else None
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rig = bench_rig(out, args.rig, args.baseline, args.patient)
     cpus0 = {c: cpu_times(c) for c in range(os.cpu_count() or 1)}
     all0 = cpu_times()
     load0 = os.getloadavg()
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    try:
-        drive(
-            participant=None,
-            scenario="A",
-            device="virtual",
-            out=out,
-            config=None,
-            rig=rig,
-            seed=2015,
-            condition="gain_tuned",
-            duration=args.duration,
-            headless=True,
-            overlay=None,
-            fullscreen=False,
-            resume=False,
-            max_torque=None,
-            max_rate=None,
-            wheel=None,
-            can_interface=None,
-            can_channel=None,
-        )
-    except typer.Exit as exc:
-        if exc.exit_code != 1 or not (out / "timing.json").exists():
-            print(f"the drive did not run (exit code {exc.exit_code}); see {out}", file=sys.stderr)
-            return exc.exit_code
-        print("the drive stopped early on a fault; its timing up to the fault follows", file=sys.stderr)
+    if drive(out, rig, args.duration) and not (out / "timing.json").exists():
+        return 1
     cpu1, wall1 = time.process_time(), time.perf_counter()
     all1 = cpu_times()
     timing = json.loads((out / "timing.json").read_text())
@@ -146,8 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     n_cpus = os.cpu_count() or 1
     pinned = drive_timing.get("granted_cpu")
     bench = {
-        "command": f"coopsteer drive --headless --device virtual --duration {args.duration:g} --out {out}"
-        + (f" --rig {rig}" if rig else ""),
+        "command": f"coopsteer drive --headless --device virtual --duration {args.duration:g} --out {out} "
+        f"--rig {rig}",
+        "verdict": timing["verdict"],
+        "whose": timing["whose"],
         "ended": drive_timing.get("end_reason"),
         "ticks": timing["count"] + 1,
         "rate_hz": 1e3 / timing["period_mean_ms"],
@@ -179,11 +145,11 @@ def main(argv: list[str] | None = None) -> int:
         f"p99 period error <= {TARGET_P99_ERROR_MS} ms": timing["period_error_p99_ms"] <= TARGET_P99_ERROR_MS,
         f"no period past {TARGET_OVERRUN_MS:g} ms": timing["overruns"] == 0,
     }
-    if base is not None:
+    floor = timing.get("floor")
+    if floor:
         bench["baseline_clock_alone"] = {
-            k: base[k]
-            for k in ("count", "period_error_p99_ms", "period_max_ms", "overruns", "steal_share_pinned_cpu")
-        }
+            k: floor[k] for k in ("count", "period_error_p99_ms", "period_max_ms", "overruns")
+        } | {"verdict": timing.get("floor_verdict")}
     bench["checks"] = checks
     (out / "bench.json").write_text(json.dumps(bench, indent=1))
     width = max(len(k) for k in bench)
@@ -191,12 +157,12 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(value, dict):
             continue
         print(f"{key:<{width}}  {value:.4f}" if isinstance(value, float) else f"{key:<{width}}  {value}")
-    if base is not None:
+    if floor:
         b = bench["baseline_clock_alone"]
         print(
-            f"baseline (the clock alone, {args.baseline:g} s): p99 error {b['period_error_p99_ms']:.4f} ms, "
-            f"max {b['period_max_ms']:.3f} ms, {b['overruns']} overruns, "
-            f"steal {b['steal_share_pinned_cpu']:.1%}"
+            f"floor (the clock alone, {args.baseline:g} s before): p99 error "
+            f"{b['period_error_p99_ms']:.4f} ms, max {b['period_max_ms']:.3f} ms, {b['overruns']} overruns "
+            f"-> {b['verdict']}"
         )
     for name, ok in checks.items():
         print(f"{'PASS' if ok else 'FAIL'}  {name}")

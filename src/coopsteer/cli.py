@@ -197,11 +197,12 @@ def calibrate(
 
 def _register_realtime() -> None:
     try:
-        from coopsteer.realtime.commands import drive, wheel_app
+        from coopsteer.realtime.commands import drive, session_app, wheel_app
     except ImportError:
         return
     app.command()(reports_errors(drive))
     app.add_typer(wheel_app, name="wheel", help="force-feedback wheel tools")
+    app.add_typer(session_app, name="session", help="real sessions: tables and figures")
 
 
 _register_realtime()

@@ -36,6 +36,25 @@ def rig():
     return rig_from_dict({"loop": {"stall_limit_ms": 250.0}})
 
 
+TINY = """
+name = "T"
+description = "one vehicle, 0.3 s: a session in a few seconds"
+max_duration_s = 0.3
+[[vehicle]]
+id = "OV1"
+x_m = 60.0
+speed_kph = 50.0
+"""
+
+
+@pytest.fixture
+def tiny_scenario(tmp_path):
+    """The path of a scenario "T" of one vehicle and 0.3 s (a session in a few seconds)."""
+    path = tmp_path / "T.toml"
+    path.write_text(TINY)
+    return path
+
+
 @pytest.fixture
 def make_trial():
     """A short trial of Scenario A for a given hand source and duration."""

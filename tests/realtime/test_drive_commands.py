@@ -183,3 +183,99 @@ def test_calibration_flips_a_reversed_force_sign(cli, tmp_path):
     rig = load_rig(out)
     assert rig.sdl.ffb_sign == 1 and rig.sdl.full_scale_nm == 2.5
     assert rig.sdl.inertia_kgm2 == pytest.approx(0.045, rel=0.05)
+
+
+def test_a_full_simulated_session_with_questionnaires_then_its_report(cli, tmp_path, tiny_scenario):
+    import pandas as pd
+
+    from coopsteer.study.design import condition_order, log_name
+
+    scenario = tiny_scenario
+    rig = tmp_path / "rig.toml"
+    rig.write_text(
+        "[loop]\nstall_limit_ms = 250.0\nfloor_s = 0.2\n"
+        "[protocol]\nfamiliarisation_s = 0.2\npractice_lane_changes = 10\nmax_practice_drives = 1\n"
+    )
+    answers = tmp_path / "answers.toml"
+    tlx = {"none": 70, "gain_tuned": 30, "tlc": 50}  # a different effort per condition
+    vdl = "\n".join(f"vdl_{i} = 2" for i in range(1, 10))  # marks one right of the left word
+    answers.write_text(
+        "[default]\ntlx_mental = 40\ntlx_physical = 20\ntlx_temporal = 30\ntlx_performance = 10\n"
+        f'tlx_frustration = 0\n{vdl}\ncomment = "scripted"\n'
+        + "".join(f"[{c}]\ntlx_effort = {v}\n" for c, v in tlx.items())
+    )
+    out = tmp_path / "P01"
+    args = ("drive", "--participant", "P01", "--device", "virtual", "--headless", "--scenario", scenario)
+    result = cli(*args, "--rig", rig, "--answers", answers, "--out", out, "--age-band", "25-34",
+                 "--licence-years", 8, "--handedness", "left")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert "timing " in result.output and "floor " in result.output
+    manifest = json.loads((out / "manifest.json").read_text())
+    kinds = [d["kind"] for d in manifest["drives"]]
+    assert kinds == ["familiarisation"] + ["practice", "measured"] * 3 and manifest["status"] == "complete"
+    assert manifest["participant_info"] == {
+        "age_band": "25-34", "licence_years": 8, "handedness": "left", "consent": False
+    }  # fmt: skip
+    names = [p.name for p in out.rglob("*")]
+    assert not any("25-34" in n or "left" in n for n in names)  # never in a file name
+    order = condition_order("P01", "T", 2015)
+    for cond in order:
+        path = out / "logs" / (log_name("T", "P01", cond).removesuffix(".parquet") + ".questionnaire.json")
+        assert json.loads(path.read_text())["answers"]["tlx_effort"] == tlx[cond]
+    report = cli_session_report(out)
+    assert report.exit_code == 0, report.output
+    table = pd.read_csv(out / "session_table.csv")
+    assert sorted(table["condition"]) == sorted(order) and (table["participant"] == "P01").all()
+    for cond, effort in tlx.items():  # answers round-trip into the session table
+        row = table[table["condition"] == cond].iloc[0]
+        assert row["tlx_effort"] == effort
+        assert row["tlx_raw"] == pytest.approx((40 + 20 + 30 + 10 + effort + 0) / 6)
+        assert (
+            row["vdl_usefulness"] == pytest.approx((1 - 1 + 1 + 1 + 1) / 5) and row["comment"] == "scripted"
+        )
+        assert row["age_band"] == "25-34" and row["licence_years"] == 8
+    assert (out / "session_stats.csv").exists() and (out / "figures" / "session_tlx_raw.png").exists()
+
+
+def cli_session_report(folder):
+    from coopsteer.realtime.commands import session_app
+
+    app = typer.Typer()
+    app.add_typer(session_app, name="session")
+    return CliRunner().invoke(app, ["session", "report", str(folder)])
+
+
+def test_without_a_display_drive_refuses_in_one_line_naming_headless(cli, tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    out = tmp_path / "never"
+    result = cli("drive", "--device", "keyboard", "--duration", 1, "--out", out)
+    assert result.exit_code == 2
+    err = result.stderr.strip()
+    assert err.startswith("coopsteer: no display") and "--headless" in err and "\n" not in err
+    assert not out.exists()
+
+
+def test_a_person_needs_consent_before_anything_is_written(cli, tmp_path):
+    out = tmp_path / "never"
+    result = cli("drive", "--participant", "P01", "--device", "can", "--headless", "--out", out)
+    assert result.exit_code == 2 and "--consent" in result.stderr
+    assert not out.exists()
+
+
+def test_strict_refuses_a_machine_whose_floor_fails(cli, tmp_path, monkeypatch, patient):
+    from coopsteer.realtime import timing
+
+    def failing_floor(seconds, cfg, period_s):
+        return {"count": 1000, "nominal_period_ms": 1.0, "period_error_p99_ms": 0.9, "overruns": 40,
+                "period_max_ms": 9.0, "seconds": seconds}  # fmt: skip
+
+    monkeypatch.setattr(timing, "measure_floor", failing_floor)
+    out = tmp_path / "never"
+    args = ("drive", "--participant", "P01", "--device", "can", "--headless", "--consent", "--strict")
+    result = cli(
+        *args, "--can-interface", "virtual", "--can-channel", "strict", "--rig", patient, "--out", out
+    )
+    assert result.exit_code == 2 and "--strict" in result.stderr and "clock floor fails" in result.stderr
+    assert not out.exists()

@@ -17,21 +17,10 @@ from coopsteer.scenario.traffic import load_scenario
 from coopsteer.sim.log import read_parquet
 from coopsteer.study.design import condition_order, log_name
 
-TINY = """
-name = "T"
-description = "one vehicle, 0.3 s: a session in a few seconds"
-max_duration_s = 0.3
-[[vehicle]]
-id = "OV1"
-x_m = 60.0
-speed_kph = 50.0
-"""
-
 
 @pytest.fixture
-def plan(tmp_path):
-    path = tmp_path / "T.toml"
-    path.write_text(TINY)
+def plan(tiny_scenario):
+    path = tiny_scenario
     rig = rig_from_dict(
         {
             "loop": {"stall_limit_ms": 250.0, "floor_s": 0.0},

@@ -157,3 +157,46 @@ def test_missing_wheels_and_axes_are_named(rig):
             SdlWheel(rig.sdl.model_copy(update={"index": index, "axis": 3}), DT).open()
     finally:
         detach_virtual(instance)
+
+
+def test_effect_updates_hold_the_latest_level_at_the_device_rate():
+    from coopsteer.realtime.devices.sdl_wheel import EffectUpdater
+
+    class Counting:
+        def __init__(self):
+            self.played, self.kept = [], 0
+
+        def play(self, level):
+            self.played.append(level)
+
+        def keep(self):
+            self.kept += 1
+
+        def stop(self):
+            pass
+
+    haptic = Counting()
+    effects = EffectUpdater(haptic, rate_hz=250.0)
+    for k in range(100):  # a new level every millisecond for 0.1 s
+        effects.offer(k + 1, now_s=k * 1e-3)
+    assert haptic.played == list(range(1, 101, 4))  # every 4 ms, the latest level each time
+    assert len(haptic.played) + haptic.kept == 100 and effects.level == 97
+    effects.zero()  # zero is never delayed
+    assert haptic.played[-1] == 0 and effects.level == 0
+
+
+def test_a_drive_never_updates_the_effect_faster_than_the_device_rate(tmp_path, rig, make_trial, wheel_rig):
+    import time
+
+    wheel, holder, _ = wheel_rig()
+    wheel.cfg = wheel.cfg.model_copy(update={"effect_rate_hz": 100.0})
+    wheel.open()
+    trial = make_trial(MEASURED_WHEEL, duration_s=1.0)
+    start = time.perf_counter()
+    result = run_drive(trial, wheel, rig, DriveSpec(tmp_path / "s.arrows", tmp_path / "w.parquet"))
+    wall_s = time.perf_counter() - start
+    assert result.fault is None
+    updates = holder["haptic"].levels[:-2]  # the last two: zero and stop at the end, never delayed
+    assert len(updates) > 10  # the level followed the command
+    assert len(updates) <= wall_s * 100.0 + 1  # at most 100 updates a second of wall time
+    assert len(holder["haptic"].hand) >= 1000  # while the wheel ran every millisecond

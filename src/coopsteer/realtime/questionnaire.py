@@ -22,6 +22,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from coopsteer.codes import CONDITIONS
 from coopsteer.errors import UserError
 
 
@@ -202,8 +203,14 @@ class ScriptedAnswers(AnswerSource):
         except (ValueError, tomllib.TOMLDecodeError) as exc:
             raise QuestionnaireError(f"answers file {path} cannot be read: {exc}") from None
         source = cls(data)
-        for condition in data:
-            source.answers_for(condition)  # every table complete and on its scales
+        unknown = set(data) - {"default", *CONDITIONS}
+        if unknown:
+            raise QuestionnaireError(
+                f"answers file {path}: table '{sorted(unknown)[0]}' is neither default nor a condition "
+                f"({', '.join(CONDITIONS)})"
+            )
+        for condition in CONDITIONS:
+            source.answers_for(condition)  # every condition's answers complete and on their scales
         return source
 
     def answers_for(self, condition: str) -> dict:

@@ -3,7 +3,7 @@
 **Self-test** (hands off the wheel, :func:`selftest_wheel`), every command through the safety
 limiter (:class:`coopsteer.realtime.safety.TorqueLimiter`, the ``sdl`` limits):
 
-1. *torque sign*: a step of +``amplitude`` then -``amplitude`` (0.3 s each,
+1. *torque sign*: a step of +``amplitude`` then -``amplitude`` (0.3 s each, updated at 125 Hz,
    :func:`coopsteer.realtime.calibrate.fix_force_sign`); a positive command must turn the wheel left
    (positive angle), otherwise ``ffb_sign`` is flipped;
 2. *the update rate the device honours*: the same logarithmic chirp (0.3 to 6 Hz, plus a weak
@@ -141,6 +141,7 @@ def selftest_wheel(
     """Run the three parts of the self-test on an opened ``wheel`` (an :class:`SdlWheel`)."""
     clock = PeriodicClock(DT_S) if realtime else None
     wheel.arm()
+    wheel.effects.min_interval_s = 1.0 / min(PROBE_RATES_HZ)  # the sign at a rate any wheel honours
     flipped = fix_force_sign(wheel, amplitude_nm, DT_S, clock, pulse_s=0.3, limiter=limiter)
     idents = probe_rates(wheel, limiter, amplitude_nm, chirp_s, clock)
     fits = {r: (i.r_squared if i is not None and i.motor_sign > 0 else 0.0) for r, i in idents.items()}

@@ -67,7 +67,7 @@ class EffectUpdater:
     def offer(self, level: int, now_s: float | None = None) -> bool:
         """Send ``level`` if it is new and the rate allows; True if it was sent."""
         now = self.clock() if now_s is None else now_s
-        if level != self.level and now - self.last_s >= self.min_interval_s:
+        if level != self.level and now - self.last_s >= self.min_interval_s - 1e-9:  # 1 ns: round-off
             self.haptic.play(level)
             self.level, self.last_s = level, now
             self.updates += 1

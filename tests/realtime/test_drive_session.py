@@ -62,7 +62,8 @@ def test_a_whole_session_writes_the_study_layout(tmp_path, plan):
     assert not (out / ".streams").exists()
 
 
-def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, faulty):
+@pytest.mark.parametrize("action, kind", [("raise", "exception"), ("lost", "device_lost")])
+def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, faulty, action, kind):
     out = tmp_path / "out"
     plan.rig = rig_from_dict(
         {**plan.rig.model_dump(), "protocol": {"familiarisation_s": 0.0, "practice_lane_changes": 0}}
@@ -73,7 +74,7 @@ def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, fault
 
     def second_drive_fails(loop):
         drives["n"] += 1
-        dev.ticks, dev.at, dev.action = 0, (150 if drives["n"] == 2 else 10**9), "raise"
+        dev.ticks, dev.at, dev.action = 0, (150 if drives["n"] == 2 else 10**9), action
 
     with pytest.raises(SessionStopped, match="injected"):
         session(plan, out, dev, on_start=second_drive_fails, echo=lambda *a: None).run()
@@ -81,7 +82,7 @@ def test_a_fault_stops_the_session_and_resume_continues_it(tmp_path, plan, fault
     assert not (out / "logs" / log_name("T", "P02", order[1])).exists()
     [aborted] = list((out / "aborted").iterdir())  # the faulted measured drive is kept
     assert aborted.name.startswith(f"T-P02-{order[1]}")
-    assert read_parquet(aborted)[1]["fault"]["kind"] == "exception"
+    assert read_parquet(aborted)[1]["fault"]["kind"] == kind  # e.g. an unplugged device
     assert json.loads((out / "manifest.json").read_text())["status"] == "stopped"
     with pytest.raises(ConfigError, match="--resume"):
         session(plan, out, VirtualDevice())

@@ -31,7 +31,6 @@ TARGET_MAX_PERIOD_MS = 2.0
 #: WARN allows at most this many periods over the target per second of driving.
 WARN_OVERRUNS_PER_S = 0.1
 PASS, WARN, FAIL = "PASS", "WARN", "FAIL"
-_ORDER = {PASS: 0, WARN: 1, FAIL: 2}
 ADVICE = (
     "to improve the timing: run on bare metal, grant real-time scheduling (root, or setcap "
     "cap_sys_nice+ep on the Python binary), set the CPU governor to performance, isolate the haptic "
@@ -112,18 +111,17 @@ def _targets() -> dict:
 
 
 def _whose(drive: dict, floor: dict | None) -> str:
-    """ "machine" if the drive's misses are within the floor's (p99 error and overrun rate), else "loop"."""
+    """ "machine" if each target the drive misses, the floor misses as badly (p99 error at most 1.5 x the
+    floor's + 0.02 ms; overruns per period at most twice the floor's), else "loop"."""
     if not floor or not floor.get("count") or not drive.get("count"):
         return "loop"
-    rate = drive["overruns"] / drive["count"]
-    floor_rate = floor["overruns"] / floor["count"]
-    p99_ok = drive["period_error_p99_ms"] <= 1.5 * floor["period_error_p99_ms"] + 0.02
-    return "machine" if p99_ok and rate <= 2 * floor_rate + 1e-4 else "loop"
-
-
-def worst(*levels: str) -> str:
-    """The worst of some verdicts."""
-    return max(levels, key=_ORDER.__getitem__)
+    p99_ok = drive["period_error_p99_ms"] <= max(
+        TARGET_P99_ERROR_MS, 1.5 * floor["period_error_p99_ms"] + 0.02
+    )
+    rate_ok = drive["overruns"] == 0 or (
+        drive["overruns"] / drive["count"] <= 2 * floor["overruns"] / floor["count"] + 1e-9
+    )
+    return "machine" if p99_ok and rate_ok else "loop"
 
 
 def describe(drive: dict, floor: dict | None, judged: dict) -> list[str]:

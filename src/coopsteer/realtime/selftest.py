@@ -172,10 +172,12 @@ def run_selftest(request: SelftestRequest, prompt: Callable[[str], None] | None 
     amplitude = min(request.amplitude_nm, 0.8 * limiter.max_nm)
     wheel.open()
     try:
-        if request.interactive and prompt is not None:
+        if request.interactive and prompt is not None and request.device == "sdl":
             prompt(
-                f"Testing '{wheel.joystick_name}': centre the wheel, take your hands off it and press Enter"
+                f"Testing '{wheel.joystick_name}'. Turn it a quarter turn to the LEFT, hold it, press Enter"
             )
+            fix_axis_sign(wheel)  # left positive: only a person can show which way is left
+            prompt("Now centre the wheel, take your hands off it and press Enter (it will turn by itself)")
         report = selftest_wheel(wheel, limiter, amplitude, request.chirp_s, realtime=request.device == "sdl")
     except DeviceLost as exc:
         raise CalibrationError(f"the wheel was lost during the self-test: {exc}") from None

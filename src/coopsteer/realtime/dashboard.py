@@ -17,6 +17,7 @@ from collections.abc import Callable
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
+from textual.css.query import NoMatches
 from textual.widgets import Footer, Header, Sparkline, Static
 
 from coopsteer.codes import Status
@@ -97,8 +98,13 @@ class Dashboard(App):
             self.feed.message("the session has ended; Q closes this view")
 
     def refresh_feed(self) -> None:
-        """Redraw everything from a snapshot of the feed."""
-        snap = self.feed.snapshot()
+        """Redraw everything from a snapshot of the feed (nothing once the view is closing)."""
+        try:
+            self._redraw(self.feed.snapshot())
+        except NoMatches:  # the widgets are gone: the app is shutting down
+            pass
+
+    def _redraw(self, snap: dict) -> None:
         for name in TRACES:
             values = snap["traces"][name]
             self.query_one(f"#trace-{name}", Sparkline).data = values

@@ -53,7 +53,7 @@ from coopsteer.realtime.safety import (
     TorqueLimiter,
 )
 from coopsteer.sim.log import LOG_DTYPE
-from coopsteer.sim.run import Trial, advance, write_row
+from coopsteer.sim.run import Context, Trial, advance, write_row
 
 #: Why a drive ended without a fault.
 DONE, DURATION, NEXT = "done", "duration", "next"
@@ -72,15 +72,15 @@ class HapticLoop:
 
     def __init__(
         self,
-        trial: Trial,
+        ctx: Context,
         device: Device,
         limiter: TorqueLimiter,
         logger: StreamLogger,
         cfg: LoopConfig,
         stop_on_done: bool = True,
     ):
-        self.trial, self.device, self.limiter, self.logger, self.cfg = trial, device, limiter, logger, cfg
-        self.c = record.trial_constants(trial)
+        self.ctx, self.device, self.limiter, self.logger, self.cfg = ctx, device, limiter, logger, cfg
+        self.c = record.trial_constants(ctx)
         self.stop_on_done = stop_on_done
         self.stats = PeriodStats(self.c.max_steps + 16, self.c.dt_s, cfg.overrun_ms * 1e-3)
         self.stall_s = cfg.stall_limit_ms * 1e-3
@@ -114,7 +114,7 @@ class HapticLoop:
         self.stop_event.set()
 
     def sim_time(self) -> float:
-        return record.sim_time(self.trial.state[0])
+        return record.sim_time(self.ctx.state[0])
 
     # -- the haptic thread --------------------------------------------------------------
     def run(self) -> None:
@@ -143,8 +143,8 @@ class HapticLoop:
 
     def _ticks(self, clock: PeriodicClock) -> None:
         """Tick at the clock's deadlines until the stop event: sense, step, command, log."""
-        state, arrays = self.trial.state, record.step_arrays(self.trial)
-        s, device, stats, stop = state[0], self.device, self.stats, self.stop_event
+        arrays = self.ctx.arrays
+        s, device, stats, stop = arrays[0][0], self.device, self.stats, self.stop_event
         c, stall = self.c, self.stall_s
         lane = lane_of(record.lateral_m(s), c.lane_width_m, c.side, c.n_lanes)
         k = 0
@@ -159,7 +159,7 @@ class HapticLoop:
             device.sense(s)
             if stop.is_set():
                 break
-            advance(state, *arrays, 1)
+            advance(*arrays, 1)
             self._command(s)
             self.heartbeat = time.perf_counter()
             stats.worked(self.heartbeat - now)
@@ -185,7 +185,7 @@ class HapticLoop:
 
     def _log(self, s, lane: int) -> int:
         """Write a log row; count a lane change of the CG; return the lane now."""
-        self.logger.row(s, self.trial.params[0])
+        self.logger.row(s, self.ctx.params[0])
         c = self.c
         now_lane = lane_of(record.lateral_m(s), c.lane_width_m, c.side, c.n_lanes)
         if now_lane != lane:
@@ -260,10 +260,10 @@ class DriveResult:
         return bool(self.meta.get("completed"))
 
 
-def warm_up(trial: Trial) -> None:
+def warm_up(ctx: Context) -> None:
     """Run the compiled functions once on copies, so no compilation happens on the haptic thread."""
-    params, traffic, rings, delay, noise, sensor = record.step_arrays(trial)
-    state = trial.state.copy()
+    state, params, traffic, rings, delay, noise, sensor = ctx.arrays
+    state = state.copy()
     advance(state, params, traffic.copy(), rings.copy(), delay.copy(), noise, sensor, 1)
     write_row(np.zeros(1, dtype=LOG_DTYPE), 0, state[0], params[0])
     lane_of(0.0, 3.0, -1.0, 2)
@@ -283,7 +283,7 @@ def recent_timing(loop: HapticLoop) -> dict:
 
 def overlay_info(loop: HapticLoop, spec: DriveSpec, recent: dict, sample: dict | None = None) -> dict:
     """The numbers the experimenter overlay and dashboard show, from the live state."""
-    sample = sample if sample is not None else record.live_sample(loop.trial.state[0])
+    sample = sample if sample is not None else record.live_sample(loop.ctx.state[0])
     return {
         **sample,
         "state": sample["status"],
@@ -342,20 +342,20 @@ def run_drive(
     ``view`` draws the picture (None: headless). The log is kept after a fault too.
     """
     hooks = hooks or DriveHooks()
-    c = record.trial_constants(trial)
+    ctx = record.start_context(trial, device.hand_source, device.initial_angle())
+    c = record.trial_constants(ctx)
     limits = rig.safety.resolved(device.name)
     limiter = TorqueLimiter(*limits, c.dt_s)
-    s = trial.state[0]
-    record.prepare_for(s, device.hand_source, device.initial_angle())
-    warm_up(trial)
+    s = ctx.state[0]
+    warm_up(ctx)
     base = _base_meta(trial, device, spec, limits)
     if hooks.feed is not None:
         hooks.feed.start_drive({"kind": spec.kind, "condition": spec.condition, "device": device.name})
     with _driving(rig) as helper:
         chunk_rows = max(1, int(0.5 / (c.dt_s * c.log_every)))
         logger = StreamLogger(spec.stream, base, chunk_rows, priority=helper).start()
-        logger.row(s, trial.params[0])  # row 0 is t = 0, as offline
-        loop = HapticLoop(trial, device, limiter, logger, rig.loop, spec.stop_on_done)
+        logger.row(s, ctx.params[0])  # row 0 is t = 0, as offline
+        loop = HapticLoop(ctx, device, limiter, logger, rig.loop, spec.stop_on_done)
         device.arm()
         try:
             _supervise(loop, spec, view, hooks, rig)
@@ -398,7 +398,7 @@ def _result(loop: HapticLoop, spec: DriveSpec, base: dict) -> DriveResult:
     fault = loop.fault
     end_reason = fault.kind if fault is not None else (loop.end_reason or DURATION)
     update = {
-        **record.drive_summary(loop.trial.state[0], loop.device.hand_source),
+        **record.drive_summary(loop.ctx.state[0], loop.device.hand_source),
         "lane_changes": loop.lane_changes,
         "end_reason": end_reason,
         "fault": fault.as_dict() if fault else None,
@@ -416,7 +416,7 @@ def _publish(loop: HapticLoop, feed: LiveFeed | None, recent: dict) -> None:
     """One sample of the live signals to the feed; its stop key is a stop-key fault."""
     if feed is None:
         return
-    feed.push(record.live_sample(loop.trial.state[0]), recent | {"motor": loop.motor, "steps": loop.steps})
+    feed.push(record.live_sample(loop.ctx.state[0]), recent | {"motor": loop.motor, "steps": loop.steps})
     if feed.stop_requested:
         loop.set_fault(Fault(STOP_KEY, "the experimenter's stop key was pressed", loop.sim_time()))
 
@@ -445,17 +445,17 @@ def _handle_view_actions(loop: HapticLoop, view, spec: DriveSpec) -> None:
 def _frames(loop: HapticLoop, view, rig: RigConfig, spec: DriveSpec, feed: LiveFeed | None) -> None:
     """The picture at ``frame_rate_hz`` on this (the main) thread until the drive ends."""
     period = 1.0 / rig.loop.frame_rate_hz
-    device, trial, c = loop.device, loop.trial, loop.c
+    device, ctx, c = loop.device, loop.ctx, loop.c
     device.set_window_size(view.width, view.height)
     simulated_wheel = device.hand_source != HandSource.MEASURED_WHEEL
     next_frame = last_timing = time.perf_counter()
     recent = recent_timing(loop)
-    snap = trial.state.copy()
+    snap = ctx.state.copy()
     while loop.thread.is_alive():
         _handle_view_actions(loop, view, spec)
-        snap[:] = trial.state
+        snap[:] = ctx.state
         sample = record.live_sample(snap[0])
-        view.draw_scene(snap[0], c, trial.traffic)
+        view.draw_scene(snap[0], ctx.params[0], ctx.traffic)
         view.draw_hud(
             c.speed_mps * 3.6,
             sample["theta"] if simulated_wheel else None,

@@ -25,7 +25,7 @@ from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, repeated_measures
 from coopsteer.errors import UserError
 from coopsteer.realtime.questionnaire import SCORE_COLUMNS
 from coopsteer.realtime.session import QUESTIONNAIRE_SUFFIX
-from coopsteer.study.conduct import read_manifest
+from coopsteer.results import read_manifest
 from coopsteer.study.figures import bar_chart
 from coopsteer.study.report import score_logs
 from coopsteer.study.table import table2

@@ -22,8 +22,6 @@ condition is run into the same layout.
 
 from __future__ import annotations
 
-import json
-import os
 import re
 import time
 from dataclasses import dataclass, field, replace
@@ -32,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from coopsteer import __version__
+from coopsteer.codes import HandSource
 from coopsteer.config import ConfigError, Settings
 from coopsteer.driver.population import Participant, sample
 from coopsteer.realtime import timing
@@ -42,11 +41,10 @@ from coopsteer.realtime.logger import STREAM_SUFFIX, recover
 from coopsteer.realtime.loop import NEXT, DriveHooks, DriveResult, DriveSpec, run_drive
 from coopsteer.realtime.questionnaire import AnswerSource, QuestionnaireAborted, score
 from coopsteer.realtime.safety import INTERRUPTED, STOP_KEY, WINDOW_CLOSED, Fault
+from coopsteer.results import MANIFEST, provenance, read_manifest, write_json_atomic
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import read_parquet
-from coopsteer.sim.params import VIRTUAL
 from coopsteer.sim.run import Trial
-from coopsteer.study.conduct import MANIFEST, read_manifest
 from coopsteer.study.design import condition_order, log_name
 
 TIMING = "timing.json"
@@ -105,6 +103,7 @@ class SessionPlan:
         person = self.device != "virtual"
         return {
             "version": __version__,
+            "provenance": provenance(),
             "kind": "realtime-free-drive" if self.free else "realtime-session",
             "seed": self.seed,
             "scenarios": [self.scenario.name],
@@ -137,12 +136,6 @@ def _comparable(manifest: dict) -> dict:
         k: manifest.get(k)
         for k in ("kind", "seed", "scenarios", "participant", "order", "device", "settings", "scenario_def")
     }
-
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=str))
-    os.replace(tmp, path)
 
 
 def measured_done(path: Path) -> bool:
@@ -250,7 +243,7 @@ class Session:
     # -- folder -------------------------------------------------------------------------
     def _save_manifest(self, status: str) -> None:
         self.manifest["status"] = status
-        _write_json(self.out / MANIFEST, self.manifest)
+        write_json_atomic(self.out / MANIFEST, self.manifest)
 
     def timing_summary(self) -> dict:
         """The loop's timing over every drive so far, the floor, and the verdict."""
@@ -275,7 +268,7 @@ class Session:
         return head | {"end_reason": r.end_reason, **r.timing}
 
     def _save_timing(self) -> None:
-        _write_json(self.out / TIMING, self.timing_summary())
+        write_json_atomic(self.out / TIMING, self.timing_summary())
 
     def measure_floor(self) -> dict | None:
         """The machine's clock floor (the bare clock for ``loop.floor_s``), before anything is written.
@@ -289,7 +282,12 @@ class Session:
         self.echo(f"measuring the machine's clock floor ({loop.floor_s:g} s, the clock alone) ...")
         self.floor = timing.measure_floor(loop.floor_s, loop, float(self.plan.settings.sim.dt_s))
         refusal = timing.floor_refusal(self.floor, loop.stall_limit_ms)
-        if refusal and self.plan.strict and self.device.hand_source != VIRTUAL and not self.plan.free:
+        if (
+            refusal
+            and self.plan.strict
+            and self.device.hand_source != HandSource.VIRTUAL
+            and not self.plan.free
+        ):
             raise ConfigError(refusal)
         return self.floor
 
@@ -325,7 +323,7 @@ class Session:
 
     def _spec(self, leg: Leg, trial: Trial) -> DriveSpec:
         meta = trial.metadata()
-        if self.device.hand_source != VIRTUAL:
+        if self.device.hand_source != HandSource.VIRTUAL:
             meta["participant_params"] = None
         meta.update(position=leg.position, kind=leg.kind)
         return DriveSpec(
@@ -393,7 +391,7 @@ class Session:
             "scores": score(answers),
             "answered_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         }
-        _write_json(path, record)
+        write_json_atomic(path, record)
         self.manifest.setdefault("questionnaires", {})[log.name] = str(path.relative_to(self.out))
         self._save_manifest("running")
         self.echo(

@@ -262,6 +262,33 @@ def settings_command(
     typer.echo(settings_toml(settings_from(config)), nl=False)
 
 
+@app.command()
+@reports_errors
+def claims(folder: Annotated[Path, typer.Argument(help="a study folder (coopsteer study --out DIR)")]):
+    """Check the paper's stated Scenario A findings on a study folder; write DIR/claims.csv."""
+    from coopsteer.study.claims import check_claims, claims_text
+
+    typer.echo(claims_text(check_claims(folder)))
+    typer.echo(f"-> {(folder / 'claims.csv').resolve()}")
+
+
+@app.command()
+@reports_errors
+def population(
+    out: Annotated[Path, typer.Option(help="folder for participants.csv, manifest.json and figures")],
+    participants: Annotated[int, typer.Option(help="participants to draw")] = 5,
+    seed: Annotated[
+        int, typer.Option(help="seed of the draw (a study with this seed draws the same)")
+    ] = 2015,
+    config: ConfigOpt = None,
+):
+    """Draw the virtual participants and write who drove: their parameters and figures."""
+    from coopsteer.study.participants import write_population
+
+    table = write_population(out, settings_from(config), participants, seed)
+    typer.echo(f"{len(table)} participants -> {(out / 'participants.csv').resolve()}")
+
+
 def _register_realtime() -> None:
     """Add ``drive`` and ``wheel``; a broken import of the real-time layer is an error, not a lost command."""
     from coopsteer.realtime.commands import drive, session_app, wheel_app

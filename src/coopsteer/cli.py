@@ -314,10 +314,11 @@ def _register_logs() -> None:
 
 def _register_realtime() -> None:
     """Add ``drive`` and ``wheel``; a broken import of the real-time layer is an error, not a lost command."""
-    from coopsteer.realtime.commands import drive, wheel_app
+    from coopsteer.realtime.commands import drive, session_app, wheel_app
 
     app.command()(reports_errors(drive))
     app.add_typer(wheel_app, name="wheel", help="force-feedback wheel tools")
+    app.add_typer(session_app, name="session", help="real sessions: tables and figures")
 
 
 _register_realtime()

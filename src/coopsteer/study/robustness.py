@@ -64,12 +64,13 @@ def followed_by_driver(events: pd.DataFrame) -> pd.DataFrame:
             share = group.loc[group["condition"] == condition, "followed"].dropna()
             row[f"followed_{condition}"] = float(share.mean()) if len(share) else float("nan")
         rows.append(row)
-    return pd.DataFrame(rows)
+    columns = ["scenario", "participant", "briskness_mps", *(f"followed_{c}" for c in ASSISTED)]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def plot_followed_by_briskness(drivers: pd.DataFrame, path: Path) -> Path:
     """Share of a driver's lane changes followed, against the driver's briskness; one panel per scenario."""
-    scenarios = sorted(drivers["scenario"].unique())
+    scenarios = sorted(drivers["scenario"].unique()) or ["(no lane changes)"]
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.5 * len(scenarios), 3.4), squeeze=False)
     for ax, scenario in zip(axes[0], scenarios, strict=True):
         mine = drivers[drivers["scenario"] == scenario]

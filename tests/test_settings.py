@@ -17,13 +17,13 @@ def write(tmp_path, text: str):
 def test_defaults_equal_the_spec():
     s = Settings()
     assert s.assist.k0_nm_per_m == 0.5
-    assert s.assist.a == 10.0
-    assert s.assist.b == 0.4
+    assert s.assist.gain_tuned.a == 10.0
+    assert s.assist.gain_tuned.b == 0.4
     assert s.assist.lag_s == 0.15
     assert s.assist.preview_time_s == 1.3
-    assert s.assist.delta_sq == 0.3
-    assert s.assist.tlc_threshold_s == 1.5
-    assert s.assist.gain_form == "smooth"
+    assert s.assist.gain_tuned.delta_sq == 0.3
+    assert s.assist.tlc.threshold_s == 1.5
+    assert s.assist.gain_tuned.gain_form == "smooth"
     assert s.vehicle.speed_kph == 60.0
     assert s.vehicle.speed_mps == pytest.approx(60.0 / 3.6)
     assert s.estimator.gamma1_sq == 0.2
@@ -53,8 +53,10 @@ def test_a_good_file_loads_and_overrides(tmp_path):
         """
         [assist]
         k0_nm_per_m = 0.8
-        gain_form = "paper-literal"
         condition = "tlc"
+
+        [assist.gain_tuned]
+        gain_form = "paper-literal"
 
         [estimator]
         window_s = 1.0
@@ -70,14 +72,14 @@ def test_a_good_file_loads_and_overrides(tmp_path):
     )
     s = load_config(path)
     assert s.assist.k0_nm_per_m == 0.8
-    assert s.assist.gain_form == "paper-literal"
+    assert s.assist.gain_tuned.gain_form == "paper-literal"
     assert s.assist.condition == "tlc"
     assert s.estimator.window_s == 1.0
     assert s.vehicle.speed_kph == 80.0 and isinstance(s.vehicle.speed_kph, float)
     assert s.vehicle.tyre == "saturating"
     assert s.road.traffic_side == "right" and s.road.n_lanes == 3
     # everything else keeps its default
-    assert s.assist.a == 10.0 and s.estimator.gamma1_sq == 0.2 and s.sim.dt_s == 0.001
+    assert s.assist.gain_tuned.a == 10.0 and s.estimator.gamma1_sq == 0.2 and s.sim.dt_s == 0.001
 
 
 def test_an_empty_file_gives_the_defaults(tmp_path):
@@ -99,7 +101,7 @@ def test_an_empty_file_gives_the_defaults(tmp_path):
         ("[estimator]\nwindow_s = 0.004\n[sim]\ndt_s = 0.005\n", "window_s", "0.004"),
         ("[assist]\nlag_s = 0.0\n", "assist.lag_s", "0.0"),
         ("[assist]\nlag_s = -0.15\n", "assist.lag_s", "-0.15"),
-        ('[assist]\ngain_form = "printed"\n', "assist.gain_form", "'printed'"),
+        ('[assist.gain_tuned]\ngain_form = "printed"\n', "assist.gain_tuned.gain_form", "'printed'"),
         ('[assist]\ncondition = "haptic"\n', "assist.condition", "'haptic'"),
         ('[road]\ntraffic_side = "middle"\n', "road.traffic_side", "'middle'"),
         ("[road]\nn_lanes = 0\n", "road.n_lanes", "0"),
@@ -117,7 +119,7 @@ def test_out_of_range_message_says_what_is_allowed(tmp_path):
     with pytest.raises(ConfigError, match=r"lag_s.*-0\.15.*gt 0"):
         load_config(write(tmp_path, "[assist]\nlag_s = -0.15\n"))
     with pytest.raises(ConfigError, match=r"gain_form.*'smooth' or 'paper-literal'"):
-        load_config(write(tmp_path, '[assist]\ngain_form = "printed"\n'))
+        load_config(write(tmp_path, '[assist.gain_tuned]\ngain_form = "printed"\n'))
     with pytest.raises(ConfigError, match=r"window_s = 0\.0005 is shorter than one step.*dt_s = 0\.001"):
         load_config(write(tmp_path, "[estimator]\nwindow_s = 0.0005\n"))
 

@@ -25,11 +25,19 @@ class Status(IntEnum):
 
 
 class Condition(IntEnum):
-    """The built-in assist conditions; ``key`` is the name used in settings and on the command line."""
+    """The built-in assist conditions; ``key`` is the name used in settings and on the command line.
+
+    ``USER`` is an assist of the user's own (``--condition my_assist.py:my_assist``).
+    """
 
     NONE = 0
     GAIN_TUNED = 1
     TLC = 2
+    FDCA = 3
+    LOHA_TLC = 4
+    BANDWIDTH = 5
+    OVERRIDE = 6
+    USER = 99
 
     @property
     def key(self) -> str:
@@ -47,13 +55,34 @@ class Condition(IntEnum):
         try:
             return cls[key.upper()]
         except KeyError:
-            raise ValueError(f"unknown condition {key!r}; use one of {', '.join(CONDITIONS)}") from None
+            raise ValueError(
+                f"unknown condition {key!r}; use one of {', '.join(BUILTIN_CONDITIONS)}"
+            ) from None
 
 
-_CONDITION_LABELS = {Condition.NONE: "No system", Condition.GAIN_TUNED: "Gain-tuned", Condition.TLC: "TLC"}
+_CONDITION_LABELS = {
+    Condition.NONE: "No system",
+    Condition.GAIN_TUNED: "Gain-tuned",
+    Condition.TLC: "TLC",
+    Condition.FDCA: "FDCA",
+    Condition.LOHA_TLC: "LoHA-TLC",
+    Condition.BANDWIDTH: "Bandwidth",
+    Condition.OVERRIDE: "Override",
+    Condition.USER: "User assist",
+}
 
 #: The paper's three conditions by their settings names, in the paper's order.
-CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition)
+CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
+#: Every built-in assist condition, the paper's first.
+BUILTIN_CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition if c != Condition.USER)
+
+
+def condition_label(key: str) -> str:
+    """The label of a condition in figures: the built-in's name, or a user assist's own name."""
+    try:
+        return Condition.from_key(key).label
+    except ValueError:
+        return key.rsplit(":", 1)[-1]
 
 
 class HandSource(IntEnum):

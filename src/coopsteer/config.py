@@ -16,10 +16,8 @@ from typing import Literal, get_args, get_origin
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from coopsteer.codes import BUILTIN_CONDITIONS, CONDITIONS  # noqa: F401 - re-exported for callers
 from coopsteer.errors import UserError
-
-Condition = Literal["none", "gain_tuned", "tlc"]
-CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
 
 
 class ConfigError(UserError):
@@ -106,19 +104,134 @@ class EstimatorConfig(Frozen):
     ydot_noise_mps: float = Field(0.0, ge=0, description="std of white noise on measured ydot")
 
 
-class AssistConfig(Frozen):
-    """The lane-keeping assist (Eqs. 11-15)."""
+class GainTunedConfig(Frozen):
+    """The paper's gain-tuned assist: Eq. 12 gain, Eqs. 13-14 target switch (``[assist.gain_tuned]``)."""
 
-    condition: Condition = Field("gain_tuned", description="the assist of a single run (a study runs all)")
-    k0_nm_per_m: float = Field(0.5, ge=0, le=50, description="K0 of Eq. 12")
     a: float = Field(10.0, gt=0, description="sigmoid slope of Eq. 12 [s/(N*m^2)]")
     b: float = Field(0.4, description="sigmoid offset of Eq. 12")
     gain_form: Literal["smooth", "paper-literal"] = Field("smooth", description="reading of Eq. 12")
+    delta_sq: float = Field(0.3, gt=0, lt=1, description="delta^2 of Eq. 13")
+
+
+class TlcConfig(Frozen):
+    """The paper's TLC baseline, Eq. 15 (``[assist.tlc]``)."""
+
+    threshold_s: float = Field(1.5, gt=0, description="TLC switch threshold, Eq. 15")
+
+
+class FdcaConfig(Frozen):
+    """Four-design-choices architecture (Abbink et al.), as JOAN ships it (``[assist.fdca]``)."""
+
+    k_y: float = Field(0.15, ge=0, description="feedback gain on the lateral error [rad/m]")
+    k_psi: float = Field(2.5, ge=0, description="feedback gain on the heading error [rad/rad]")
+    sohf: float = Field(1.0, ge=0, le=5, description="strength of haptic feedback (feedback share)")
+    lohs: float = Field(1.0, ge=0, le=5, description="level of haptic support (feed-forward share)")
+    loha_nm_per_rad: float = Field(1.0, ge=0, le=50, description="level of haptic authority")
+    lane_change: Literal["follow", "none"] = Field(
+        "follow", description="follow the driver to the next lane after a held torque, or never"
+    )
+    follow_torque_nm: float = Field(1.0, gt=0, description="driver torque that asks for the next lane")
+    follow_hold_s: float = Field(0.3, gt=0, description="how long that torque must be held")
+
+
+class LohaTlcConfig(Frozen):
+    """Level of haptic authority adapted to TLC (Zwaan et al. 2019, ``[assist.loha_tlc]``)."""
+
+    variant: Literal["symmetric", "asymmetric"] = Field("symmetric", description="how the authority adapts")
+    loha_min_nm_per_rad: float = Field(0.5, ge=0, le=50, description="authority far from the lines")
+    loha_max_nm_per_rad: float = Field(3.0, ge=0, le=50, description="authority close to a line")
+    tlc_low_s: float = Field(0.5, gt=0, description="TLC at and below which the authority is highest")
+    tlc_high_s: float = Field(3.0, gt=0, description="TLC at and above which the authority is lowest")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> LohaTlcConfig:
+        if self.tlc_low_s >= self.tlc_high_s:
+            raise ValueError(f"tlc_low_s = {self.tlc_low_s} must be below tlc_high_s = {self.tlc_high_s}")
+        return self
+
+
+class BandwidthConfig(Frozen):
+    """Bandwidth guidance (Petermeijer et al. 2015): no torque inside a band (``[assist.bandwidth]``)."""
+
+    variant: Literal["band", "hysteresis", "continuous"] = Field(
+        "band", description="dead band, dead band with hysteresis, or the continuous reference"
+    )
+    band_m: float = Field(0.5, ge=0, le=3, description="half-width of the band without torque")
+    release_m: float = Field(0.2, ge=0, le=3, description="hysteresis: guidance stops again inside this")
+
+
+class OverrideConfig(Frozen):
+    """Production lane keeping: driver override, driver-torque limits, rate limits (``[assist.override]``)."""
+
+    pressed_nm: float = Field(
+        1.5, gt=0, description="driver torque that hands the wheel back (steeringPressed)"
+    )
+    pressed_s: float = Field(0.1, ge=0, description="how long it must be held")
+    release_nm: float = Field(0.5, gt=0, description="below this the driver has let go")
+    reengage_s: float = Field(1.0, ge=0, description="let go this long and the assist re-engages")
+    driver_allowance_nm: float = Field(0.5, ge=0, description="driver torque allowed before limiting")
+    driver_factor: float = Field(1.0, ge=0, description="limit reduction per N*m of driver torque")
+    rate_up_nm_per_s: float = Field(5.0, gt=0, description="torque rise rate limit")
+    rate_down_nm_per_s: float = Field(10.0, gt=0, description="torque fall rate limit")
+    max_lateral_accel_mps2: float = Field(3.0, gt=0, description="ISO 11270 lateral acceleration limit")
+
+
+class UserAssistConfig(BaseModel):
+    """The parameters of a user's own assist (``[assist.user]``): any names, float values.
+
+    Which names the assist has is known only once its file is loaded; unknown ones are refused
+    then (:meth:`coopsteer.assist.user.UserAssist.values`).
+    """
+
+    model_config = ConfigDict(frozen=True, extra="allow")
+
+    @model_validator(mode="after")
+    def _floats(self) -> UserAssistConfig:
+        for name, value in (self.model_extra or {}).items():
+            if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+                raise ValueError(f"[assist.user] {name} = {value!r} must be a finite number")
+        return self
+
+    @property
+    def values(self) -> dict[str, float]:
+        """The given values by name."""
+        return {k: float(v) for k, v in (self.model_extra or {}).items()}
+
+
+class AssistConfig(Frozen):
+    """The assist of a run (Eqs. 11-15 and the library of designs in ``docs/assists.md``).
+
+    The top-level values are the preview lane-keeping law of Eq. 11 that the paper's assists and
+    several others share; each design has its own table (``[assist.fdca]``).
+    """
+
+    condition: str = Field(
+        "gain_tuned",
+        description="the assist of a single run: a built-in or path.py:function (a study runs all)",
+    )
+    k0_nm_per_m: float = Field(0.5, ge=0, le=50, description="K0 of Eqs. 11-12")
     lag_s: float = Field(0.15, gt=0, description="T of Eq. 11")
     preview_time_s: float = Field(1.3, ge=0, description="t_p of Eq. 11")
-    delta_sq: float = Field(0.3, gt=0, lt=1, description="delta^2 of Eq. 13")
-    tlc_threshold_s: float = Field(1.5, gt=0, description="TLC switch threshold, Eq. 15")
     max_torque_nm: float = Field(3.0, gt=0, description="saturation of tau_das")
+    gain_tuned: GainTunedConfig = GainTunedConfig()
+    tlc: TlcConfig = TlcConfig()
+    fdca: FdcaConfig = FdcaConfig()
+    loha_tlc: LohaTlcConfig = LohaTlcConfig()
+    bandwidth: BandwidthConfig = BandwidthConfig()
+    override: OverrideConfig = OverrideConfig()
+    user: UserAssistConfig = Field(
+        default_factory=UserAssistConfig, description="values of a user assist's own parameters, by name"
+    )
+
+    @field_validator("condition")
+    @classmethod
+    def _known(cls, condition: str) -> str:
+        if condition in BUILTIN_CONDITIONS or (":" in condition and condition.split(":")[0].endswith(".py")):
+            return condition
+        raise ValueError(
+            f"{condition!r} is not a condition; use one of {', '.join(BUILTIN_CONDITIONS)} "
+            "or path/to/assist.py:function"
+        )
 
 
 class SimConfig(Frozen):

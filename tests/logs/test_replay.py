@@ -30,7 +30,7 @@ def test_gain_tuned_replay_on_a_drive_without_assist_meets_state_ii_and_follows_
     got = replay(frame, "gain_tuned", settings).frame
     k0 = settings.assist.k0_nm_per_m
     assert (got["state"] == 2).any()
-    assert got["K"].min() < settings.assist.delta_sq * k0  # Eq. 13 reached
+    assert got["K"].min() < settings.assist.gain_tuned.delta_sq * k0  # Eq. 13 reached
     assert got["y_d"].nunique() == 2  # the target switched lane (Eq. 14)
     assert (frame["tau_das"] == 0).all() and got["tau_das"].abs().max() > 0.1
 

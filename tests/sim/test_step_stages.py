@@ -83,17 +83,18 @@ def test_gain_tuned_assist_lowers_k_and_follows_the_driver_in_state_ii():
     s["estimator"]["ydot_measured"] = -0.5  # moving right, towards the overtaking lane
     assist_update(s, p)
     a = s["assist"]
-    k0 = p["assist"]["k0_nm_per_m"]
+    k0 = p["assist"]["gain_tuned"]["k0_nm_per_m"]
     assert a["K"] == pytest.approx(k0 / (1.0 + math.exp(-10.0 * (-1.0 + 0.4))))  # Eq. 12, smooth
-    assert a["target_lane"] == 1 and a["latched"] == 1  # Eqs. 13-14
+    assert a["target_lane"] == 1 and a["gain_tuned"]["latched"] == 1  # Eqs. 13-14
     assert a["y_d"] == pytest.approx(-3.0) and a["e"] == pytest.approx(-3.0)
 
 
 def test_tlc_assist_switches_before_the_marker_and_no_assist_pushes_nothing():
     ctx, s, p = context("tlc")
     s["vehicle"]["y"], s["vehicle"]["ydot"] = -1.0, -0.5  # 1 s to the marker at -1.5 m
+    s["estimator"]["ydot_measured"] = -0.5  # as the assist measures it
     assist_update(s, p)
-    assert s["assist"]["target_lane"] == 1 and s["assist"]["K"] == p["assist"]["k0_nm_per_m"]
+    assert s["assist"]["target_lane"] == 1 and s["assist"]["K"] == p["assist"]["tlc"]["k0_nm_per_m"]
     ctx, s, p = context("none")
     s["vehicle"]["y"] = 1.0
     assist_update(s, p)

@@ -9,7 +9,10 @@ from coopsteer.study.sweep import parse_assignment, run_sweep
 
 def test_parse_assignment():
     assert parse_assignment("estimator.window_s=0.25, 1") == ("estimator.window_s", [0.25, 1.0])
-    assert parse_assignment("assist.gain_form=smooth,paper-literal")[1] == ["smooth", "paper-literal"]
+    assert parse_assignment("assist.gain_tuned.gain_form=smooth,paper-literal")[1] == [
+        "smooth",
+        "paper-literal",
+    ]
     with pytest.raises(ConfigError, match="table.field=value"):
         parse_assignment("estimator.window_s")
 

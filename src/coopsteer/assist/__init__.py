@@ -1,56 +1,73 @@
-"""The lane-keeping assist: Eq. 11 torque, Eq. 12 gain, Eqs. 13-14 target switch, Eq. 15 TLC.
+"""The assist: the paper's two (Eqs. 11-15) and a library of haptic shared-control designs.
 
-The assist's parameter record ``p.assist`` and state record ``s.assist`` are declared here;
-:func:`assist_params` computes the parameters from the assist settings.
+``p.assist`` holds the common values (which condition runs, the torque limit) and one record
+per built-in design (``p.assist.gain_tuned``, ``p.assist.fdca``, ...); ``s.assist`` the assist's
+output (gain, target lane, torque, authority), the measurements it saw (``s.assist.m``) and
+each design's own state. A user's assist (:mod:`coopsteer.assist.user`) adds its own records
+under ``user``. :func:`assist_params` computes the parameters from the assist settings.
 """
 
 from __future__ import annotations
 
-from coopsteer.assist.gain import GAIN_FORMS, gain
-from coopsteer.codes import Condition
-from coopsteer.model.lag import decay_factor
-from coopsteer.records import record_dtype
+import numpy as np
 
-#: The assist's parameter record ``p.assist``.
-PARAMS = (
+from coopsteer.assist.gain import gain
+from coopsteer.assist.measured import MEASURED_DTYPE
+from coopsteer.codes import Condition
+from coopsteer.records import fill, record_dtype
+
+#: The common part of ``p.assist``.
+COMMON_PARAMS = (
     ("condition", "i8", "-", "which assist runs (coopsteer.codes.Condition)"),
-    ("literal", "i8", "-", "1: Eq. 12 as printed, 0: the smooth reading"),
-    ("k0_nm_per_m", "f8", "N*m/m", "K0 of Eq. 12"),
-    ("a", "f8", "s/(N*m^2)", "sigmoid slope of Eq. 12"),
-    ("b", "f8", "N*m^2/s", "sigmoid offset of Eq. 12"),
-    ("lag_factor", "f8", "-", "exp(-dt / T) of the Eq. 11 lag"),
-    ("preview_m", "f8", "m", "preview distance L = V t_p of Eq. 11"),
-    ("delta_sq", "f8", "-", "delta^2 of Eq. 13"),
-    ("tlc_threshold_s", "f8", "s", "TLC switch threshold of Eq. 15"),
     ("max_torque_nm", "f8", "N*m", "saturation of tau_das"),
 )
-#: The assist's state record ``s.assist``.
-STATE = (
-    ("K", "f8", "N*m/m", "gain K(w_das), Eq. 12; 0 for no assist"),
+#: The common part of ``s.assist``: what every assist outputs.
+COMMON_STATE = (
+    ("K", "f8", "N*m/m", "the design's gain (Eq. 12 for gain-tuned; LoHA for FDCA); 0 for no assist"),
     ("target_lane", "i8", "-", "the lane the assist keeps (0 = travel lane)"),
-    ("latched", "i8", "-", "1 once the target moved in this State II episode (Eq. 14)"),
     ("y_d", "f8", "m", "target lane centre (for no assist: centre of the lane the CG is in)"),
     ("e", "f8", "m", "lateral error y_d - y"),
-    ("tau_das", "f8", "N*m", "the torque commanded now, held over the next step (Eq. 11)"),
+    ("tau_das", "f8", "N*m", "the torque commanded now, held over the next step (Eq. 11), limited"),
+    ("authority", "f8", "-", "the design's share of authority, 0-1"),
+    ("fault_t", "f8", "s", "first time the design returned an unusable torque; NaN if never"),
 )
-PARAMS_DTYPE = record_dtype(PARAMS)
-STATE_DTYPE = record_dtype(STATE)
+#: The records of an assist without parameters or state of its own.
+EMPTY = (("unused", "f8", "-", "placeholder"),)
 
 
-def assist_params(asst, speed_mps: float, dt_s: float) -> dict[str, float]:
-    """The values of ``p.assist`` from the assist settings, the speed [m/s] and the step [s]."""
-    return dict(
-        condition=Condition.from_key(asst.condition),
-        literal=GAIN_FORMS[asst.gain_form],
-        k0_nm_per_m=asst.k0_nm_per_m,
-        a=asst.a,
-        b=asst.b,
-        lag_factor=decay_factor(dt_s, asst.lag_s),
-        preview_m=speed_mps * asst.preview_time_s,
-        delta_sq=asst.delta_sq,
-        tlc_threshold_s=asst.tlc_threshold_s,
-        max_torque_nm=asst.max_torque_nm,
-    )
+def params_dtype(user=None) -> np.dtype:
+    """``p.assist``'s dtype, with ``user``'s parameter record when a user assist runs."""
+    from coopsteer.assist.library import DESIGNS
+
+    parts = {c.key: d.PARAMS_DTYPE for c, d in DESIGNS.items()}
+    parts["user"] = user.params_dtype if user is not None else record_dtype(EMPTY)
+    return _with_common(COMMON_PARAMS, parts)
 
 
-__all__ = ["PARAMS", "STATE", "assist_params", "gain"]
+def state_dtype(user=None) -> np.dtype:
+    """``s.assist``'s dtype, with ``user``'s state record when a user assist runs."""
+    from coopsteer.assist.library import DESIGNS
+
+    parts = {"m": MEASURED_DTYPE} | {c.key: d.STATE_DTYPE for c, d in DESIGNS.items()}
+    parts["user"] = user.state_dtype if user is not None else record_dtype(EMPTY)
+    return _with_common(COMMON_STATE, parts)
+
+
+def _with_common(common, parts: dict[str, np.dtype]) -> np.dtype:
+    """One aligned record: the common fields, then each design's record under its name."""
+    return np.dtype([(f[0], f[1]) for f in common] + list(parts.items()), align=True)
+
+
+def fill_params(rec, asst, speed_mps: float, dt_s: float, user=None) -> None:
+    """Write ``p.assist`` (the record ``rec``) from the assist settings, speed [m/s] and step [s]."""
+    from coopsteer.assist.library import DESIGNS
+
+    condition = Condition.USER if user is not None else Condition.from_key(asst.condition)
+    rec["condition"], rec["max_torque_nm"] = condition, asst.max_torque_nm
+    for c, design in DESIGNS.items():
+        fill(rec[c.key], design.params(asst, speed_mps, dt_s))
+    if user is not None:
+        fill(rec["user"], user.values(asst.user.values))
+
+
+__all__ = ["COMMON_PARAMS", "COMMON_STATE", "fill_params", "gain", "params_dtype", "state_dtype"]

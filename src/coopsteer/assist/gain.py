@@ -46,9 +46,9 @@ def gain(w_das, state, K0=None, a=None, b=None, form=None):
     K0 : float, optional
         The gain outside State II [N*m/m]; default: the settings' ``assist.k0_nm_per_m``.
     a, b : float, optional
-        Slope [s/(N*m^2)] and offset of the sigmoid; default: the settings' ``assist.a``, ``b``.
+        Slope [s/(N*m^2)] and offset of the sigmoid; default: ``assist.gain_tuned.a``, ``b``.
     form : {"smooth", "paper-literal"}, optional
-        The reading of Eq. 12 (see the module docstring); default: ``assist.gain_form``.
+        The reading of Eq. 12 (see the module docstring); default: ``assist.gain_tuned.gain_form``.
 
     Returns
     -------
@@ -59,9 +59,9 @@ def gain(w_das, state, K0=None, a=None, b=None, form=None):
 
     default = AssistConfig()
     K0 = default.k0_nm_per_m if K0 is None else K0
-    a = default.a if a is None else a
-    b = default.b if b is None else b
-    form = default.gain_form if form is None else form
+    a = default.gain_tuned.a if a is None else a
+    b = default.gain_tuned.b if b is None else b
+    form = default.gain_tuned.gain_form if form is None else form
     if form not in GAIN_FORMS:
         raise ValueError(f"form = {form!r} is not a gain form; use one of {sorted(GAIN_FORMS)}")
     w = np.asarray(w_das, dtype=float)

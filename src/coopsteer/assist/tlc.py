@@ -9,7 +9,10 @@ per crossing; a driver who then aborts keeps the new target — the drawback the
 import math
 
 from coopsteer._jit import jit
+from coopsteer.assist.lkas import lkas_torque, preview_error
+from coopsteer.model.lag import decay_factor
 from coopsteer.model.road import lane_center, lane_of, lane_toward
+from coopsteer.records import record_dtype
 
 
 @jit
@@ -42,3 +45,35 @@ def tlc_switch(target_lane, tlc, lane_beyond, threshold_s):
     if lane_beyond >= 0 and 0.0 < tlc < threshold_s:
         return lane_beyond
     return target_lane
+
+
+PARAMS = (
+    ("k0_nm_per_m", "f8", "N*m/m", "the constant gain K0"),
+    ("threshold_s", "f8", "s", "TLC switch threshold of Eq. 15"),
+    ("lag_factor", "f8", "-", "exp(-dt / T) of the Eq. 11 lag"),
+    ("preview_m", "f8", "m", "preview distance L = V t_p of Eq. 11"),
+)
+STATE = (("switches", "i8", "-", "target switches so far"),)
+PARAMS_DTYPE, STATE_DTYPE = record_dtype(PARAMS), record_dtype(STATE)
+
+
+def params(asst, speed_mps: float, dt_s: float) -> dict[str, float]:
+    """``p.assist.tlc`` from the assist settings, the speed [m/s] and the step [s]."""
+    return dict(
+        k0_nm_per_m=asst.k0_nm_per_m,
+        threshold_s=asst.tlc.threshold_s,
+        lag_factor=decay_factor(dt_s, asst.lag_s),
+        preview_m=speed_mps * asst.preview_time_s,
+    )
+
+
+@jit
+def update(m, p, s):
+    """One step of the TLC baseline: constant K0, Eq. 15 switch, Eq. 11 torque; authority 1."""
+    tlc, beyond = approaching_marker(m.y, m.ydot, m.lane_width_m, m.side, m.n_lanes)
+    target = tlc_switch(m.target_lane, tlc, beyond, p.threshold_s)
+    if target != m.target_lane:
+        s.switches += 1
+    e = lane_center(target, m.lane_width_m, m.side) - m.y
+    tau = lkas_torque(m.tau_das, p.k0_nm_per_m, preview_error(e, m.psi, p.preview_m), p.lag_factor)
+    return tau, p.k0_nm_per_m, target, 1.0

@@ -75,13 +75,13 @@ def _column(frame: pd.DataFrame, name: str) -> np.ndarray:
 
 def _arguments(settings: Settings, dt: float):
     est, asst, road = settings.estimator, settings.assist, settings.road
-    thresholds = np.array([est.gamma1_sq, est.gamma2_sq, asst.delta_sq, asst.tlc_threshold_s])
+    thresholds = np.array([est.gamma1_sq, est.gamma2_sq, asst.gain_tuned.delta_sq, asst.tlc.threshold_s])
     gains = np.array(
         [
             asst.k0_nm_per_m,
-            asst.a,
-            asst.b,
-            float(GAIN_FORMS[asst.gain_form]),
+            asst.gain_tuned.a,
+            asst.gain_tuned.b,
+            float(GAIN_FORMS[asst.gain_tuned.gain_form]),
             decay_factor(dt, asst.lag_s),
             settings.vehicle.speed_mps * asst.preview_time_s,
             asst.max_torque_nm,

@@ -117,6 +117,13 @@ COLUMNS: tuple[tuple[str, str, str, str, str], ...] = (
     ),
     ("maneuver", "i1", "-", "driver's tactical state: 0 keep lane, 1 changing lane", "driver.mode"),
     ("collision", "i1", "-", "1 while the host overlaps another vehicle", "traffic.collision"),
+    (
+        "authority",
+        "f8",
+        "-",
+        "the assist design's share of authority, 0-1 (docs/assists.md)",
+        "assist.authority",
+    ),
 )
 
 NAMES: tuple[str, ...] = tuple(c[0] for c in COLUMNS)

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from coopsteer import assist, driver
-from coopsteer.codes import Condition, HandSource
+from coopsteer.codes import HandSource
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
 from coopsteer.estimation import cooperative as estimator
@@ -49,30 +49,41 @@ HAND_STATE = (
     ("tau_motor", "f8", "N*m", "torque sent to the motor after the safety limiter; NaN offline"),
 )
 
-PARAMS_DTYPE = nested_dtype(
-    {
-        "run": record_dtype(RUN_PARAMS),
-        "vehicle": vehicle.PARAMS_DTYPE,
-        "wheel": steering.PARAMS_DTYPE,
-        "road": road.PARAMS_DTYPE,
-        "estimator": estimator.PARAMS_DTYPE,
-        "assist": assist.PARAMS_DTYPE,
-        "driver": driver.PARAMS_DTYPE,
-        "scenario": traffic.PARAMS_DTYPE,
-    }
-)
-STATE_DTYPE = nested_dtype(
-    {
-        "run": record_dtype(RUN_STATE),
-        "vehicle": vehicle.STATE_DTYPE,
-        "wheel": steering.STATE_DTYPE,
-        "estimator": estimator.STATE_DTYPE,
-        "assist": assist.STATE_DTYPE,
-        "driver": driver.STATE_DTYPE,
-        "traffic": traffic.STATE_DTYPE,
-        "hand": record_dtype(HAND_STATE),
-    }
-)
+
+def params_dtype(user=None) -> np.dtype:
+    """The nested params record; ``user`` (a :class:`~coopsteer.assist.user.UserAssist`) adds its records."""
+    return nested_dtype(
+        {
+            "run": record_dtype(RUN_PARAMS),
+            "vehicle": vehicle.PARAMS_DTYPE,
+            "wheel": steering.PARAMS_DTYPE,
+            "road": road.PARAMS_DTYPE,
+            "estimator": estimator.PARAMS_DTYPE,
+            "assist": assist.params_dtype(user),
+            "driver": driver.PARAMS_DTYPE,
+            "scenario": traffic.PARAMS_DTYPE,
+        }
+    )
+
+
+def state_dtype(user=None) -> np.dtype:
+    """The nested state record; ``user`` adds a user assist's state."""
+    return nested_dtype(
+        {
+            "run": record_dtype(RUN_STATE),
+            "vehicle": vehicle.STATE_DTYPE,
+            "wheel": steering.STATE_DTYPE,
+            "estimator": estimator.STATE_DTYPE,
+            "assist": assist.state_dtype(user),
+            "driver": driver.STATE_DTYPE,
+            "traffic": traffic.STATE_DTYPE,
+            "hand": record_dtype(HAND_STATE),
+        }
+    )
+
+
+PARAMS_DTYPE = params_dtype()
+STATE_DTYPE = state_dtype()
 
 
 def run_params(settings: Settings, duration_s: float, hand_source: int) -> dict[str, float]:
@@ -94,20 +105,21 @@ def pack_params(
     scenario: Scenario,
     hand_source: int = HandSource.VIRTUAL,
     duration_s: float | None = None,
+    user=None,
 ) -> np.ndarray:
-    """One params record (array of length 1) for the compiled step."""
+    """One params record (array of length 1) for the compiled step (``user``: a user assist)."""
     duration = scenario.max_duration_s if duration_s is None else duration_s
     run = run_params(settings, duration, hand_source)
     dt, driver_dt = run["dt_s"], run["driver_every"] * run["dt_s"]
     v = settings.vehicle
-    rec = np.zeros(1, dtype=PARAMS_DTYPE)
+    rec = np.zeros(1, dtype=params_dtype(user))
     p = rec[0]
     fill(p["run"], run)
     fill(p["vehicle"], vehicle.vehicle_params(v))
     fill(p["wheel"], steering.wheel_params(settings.steering))
     fill(p["road"], road.road_params(settings.road))
     fill(p["estimator"], estimator.estimator_params(settings.estimator, dt))
-    fill(p["assist"], assist.assist_params(settings.assist, v.speed_mps, dt))
+    assist.fill_params(p["assist"], settings.assist, v.speed_mps, dt, user)
     gradient = vehicle.aligning_gradient(v)
     fill(
         p["driver"], driver.driver_params(participant, v, settings.road.lane_width_m, gradient, dt, driver_dt)
@@ -116,13 +128,13 @@ def pack_params(
     return rec
 
 
-def initial_state(params: np.ndarray) -> np.ndarray:
+def initial_state(params: np.ndarray, user=None) -> np.ndarray:
     """The state record at t = 0, before the first decision: centred in the travel lane, wheel
-    straight, nothing felt yet, status I. The first decision (``sim.step.decide``) completes it."""
-    s = np.zeros(1, dtype=STATE_DTYPE)
+    straight, nothing felt yet, status I. The first decision (``sim.step.decide``) completes it.
+    ``user`` is the user assist the params were packed for, if any."""
+    s = np.zeros(1, dtype=state_dtype(user))
     rec = s[0]
-    if params[0]["assist"]["condition"] != Condition.NONE:
-        rec["assist"]["K"] = params[0]["assist"]["k0_nm_per_m"]
+    rec["assist"]["fault_t"] = np.nan
     for part, names in (
         ("hand", ("tau_motor", "theta", "theta_dot", "tau_c")),
         ("traffic", ("gap_ahead", "gap_beside", "lane_gap", "passed_t")),

@@ -9,6 +9,7 @@ results. :func:`run_trial` simulates it to the end and returns a :class:`TrialRe
 
 from __future__ import annotations
 
+import types
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
@@ -20,11 +21,12 @@ import numpy as np
 from coopsteer import __version__
 from coopsteer._jit import borrowed, jit
 from coopsteer.assist.tlc import approaching_marker
-from coopsteer.codes import Condition, HandSource
+from coopsteer.codes import BUILTIN_CONDITIONS, Condition, HandSource
 from coopsteer.config import Settings, check_seed
 from coopsteer.driver.population import Participant
 from coopsteer.estimation.cooperative import window_rings
 from coopsteer.scenario.traffic import Scenario
+from coopsteer.sim import step as step_module
 from coopsteer.sim.log import COLUMNS, LOG_DTYPE, to_frame, write_parquet
 from coopsteer.sim.params import initial_state, pack_params
 from coopsteer.sim.step import decide, step
@@ -103,10 +105,61 @@ def advance(state, params, traffic, rings, delay, noise, sensor, n_steps):
         step(s, p, traffic, rings, delay, noise, sensor)
 
 
+@dataclass(frozen=True)
+class Engine:
+    """The compiled entry points of one assist: ``begin``, ``simulate`` and ``advance``.
+
+    The built-in assists share one engine, compiled once and cached on disk. A user's assist gets
+    its own: the same step, with :func:`coopsteer.assist.library.decide_assist` replaced by the
+    user's update (compiled in the process, since numba cannot cache code that closes over a
+    function given at run time).
+    """
+
+    begin: object
+    simulate: object
+    advance: object
+
+
+BUILTIN = Engine(begin, simulate, advance)
+_ENGINES: dict[int, Engine] = {}
+
+
+def _rebind(func, options: dict | None = None, **names):
+    """A compiled copy of the jitted ``func`` whose globals ``names`` are replaced (not cached)."""
+    py = func.py_func
+    scope = dict(py.__globals__)
+    scope.update(names)
+    copy = types.FunctionType(py.__code__, scope, py.__name__, py.__defaults__, py.__closure__)
+    return numba.njit(nogil=True, error_model="numpy", **(options or {}))(copy)
+
+
+def engine_for(user) -> Engine:
+    """The engine of a user assist (:class:`~coopsteer.assist.user.UserAssist`); built once per process."""
+    if id(user) in _ENGINES:
+        return _ENGINES[id(user)]
+    update = user.update
+
+    @numba.njit(nogil=True, error_model="numpy")
+    def decide_user(m, p, s):
+        return update(m, p.user, s.user)
+
+    assist_update = _rebind(step_module.assist_update, decide_assist=decide_user)
+    decide_u = _rebind(step_module.decide, assist_update=assist_update)
+    step_u = _rebind(step_module.step, {"inline": "always"}, decide=decide_u)
+    engine = Engine(
+        _rebind(begin, decide=decide_u), _rebind(simulate, step=step_u), _rebind(advance, step=step_u)
+    )
+    _ENGINES[id(user)] = engine
+    return engine
+
+
 def trial_seed(seed: int, participant: str, scenario: str, condition: str) -> np.random.SeedSequence:
     """The seed sequence of one trial, derived from the study seed and the trial's identity."""
-    words = tuple(ord(c) for c in f"{participant}|{scenario}")
-    return np.random.SeedSequence(check_seed(seed), spawn_key=(Condition.from_key(condition), *words))
+    if condition in BUILTIN_CONDITIONS:
+        code, words = Condition.from_key(condition), tuple(ord(c) for c in f"{participant}|{scenario}")
+    else:  # a user assist: its own stream, keyed by its name as well
+        code, words = Condition.USER, tuple(ord(c) for c in f"{participant}|{scenario}|{condition}")
+    return np.random.SeedSequence(check_seed(seed), spawn_key=(code, *words))
 
 
 def records(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -131,6 +184,7 @@ class Context:
     delay: np.ndarray
     noise: np.ndarray
     sensor: np.ndarray
+    engine: Engine = BUILTIN
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
@@ -144,7 +198,7 @@ class Context:
 
     def begin(self) -> Context:
         """Complete the state at t = 0 (everyone decides once); returns the context."""
-        begin(*self.arrays)
+        self.engine.begin(*self.arrays)
         return self
 
 
@@ -167,16 +221,27 @@ class Trial:
     def __post_init__(self) -> None:
         check_seed(self.seed)
         self.scenario.check_against(self.settings.road.n_lanes)
-        state = initial_state(self.params)[0]
+        state = initial_state(self.params, self.user)[0]
         for path, _ in self.start:
             part, _, name = path.partition(".")
             if part not in state.dtype.names or name not in (state[part].dtype.names or ()):
                 raise ValueError(f"start: {path!r} is no state field; use e.g. 'vehicle.y'")
 
     @cached_property
+    def user(self):
+        """The user assist of the condition (:class:`~coopsteer.assist.user.UserAssist`), or None."""
+        if self.condition in BUILTIN_CONDITIONS:
+            return None
+        from coopsteer.assist.user import load_user_assist
+
+        return load_user_assist(self.condition)
+
+    @cached_property
     def params(self) -> np.ndarray:
         """The params record (read-only: runs share it)."""
-        rec = pack_params(self.settings, self.participant, self.scenario, self.hand_source, self.duration_s)
+        rec = pack_params(
+            self.settings, self.participant, self.scenario, self.hand_source, self.duration_s, self.user
+        )
         rec.flags.writeable = False
         return rec
 
@@ -197,7 +262,7 @@ class Trial:
         est = self.settings.estimator
         noisy = est.tau_c_noise_nm > 0 or est.ydot_noise_mps > 0
         sensor = rng.standard_normal((int(run["max_steps"]) + 1, 2)) if noisy else np.zeros((0, 2))
-        state = initial_state(p)
+        state = initial_state(p, self.user)
         for path, value in self.start:
             part, _, name = path.partition(".")
             state[0][part][name] = value
@@ -209,6 +274,7 @@ class Trial:
             delay=np.zeros((int(drv["delay_n"]) + 1, 2)),
             noise=noise,
             sensor=sensor,
+            engine=BUILTIN if self.user is None else engine_for(self.user),
         )
 
     def metadata(self) -> dict:
@@ -251,6 +317,19 @@ class TrialResult:
         return bool(self.meta.get("completed"))
 
 
+def check_assist(trial: Trial, s) -> None:
+    """Refuse a run whose assist returned a torque it could not use (AssistError naming it)."""
+    fault_t = float(s["assist"]["fault_t"])
+    if fault_t == fault_t:
+        from coopsteer.assist.user import AssistError
+
+        limit = trial.settings.assist.max_torque_nm
+        raise AssistError(
+            f"assist {trial.condition} returned a torque that is NaN or beyond max_torque_nm = {limit:g} N*m "
+            f"at t = {fault_t:.3f} s; fix the assist or its parameters"
+        )
+
+
 def run_trial(trial: Trial) -> TrialResult:
     """Simulate ``trial`` to its end through the compiled step, in a fresh context.
 
@@ -260,8 +339,9 @@ def run_trial(trial: Trial) -> TrialResult:
     ctx = trial.context().begin()
     run = ctx.params[0]["run"]
     log = np.empty(int(run["max_steps"]) // int(run["log_every"]) + 2, dtype=LOG_DTYPE)
-    n = simulate(*ctx.arrays, records(log)[0])
+    n = ctx.engine.simulate(*ctx.arrays, records(log)[0])
     s = ctx.state[0]
+    check_assist(trial, s)
     meta = trial.metadata()
     meta.update(
         completed=bool(s["traffic"]["done"]),

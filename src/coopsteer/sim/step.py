@@ -18,10 +18,8 @@ rate for measurement noise (or an empty array).
 import math
 
 from coopsteer._jit import jit, jit_inline
-from coopsteer.assist.gain import gain_value
-from coopsteer.assist.lane_change import intent_switch
-from coopsteer.assist.lkas import limit, lkas_torque, preview_error
-from coopsteer.assist.tlc import approaching_marker, tlc_switch
+from coopsteer.assist.library import decide_assist
+from coopsteer.assist.lkas import limit
 from coopsteer.codes import Condition, HandSource, Maneuver
 from coopsteer.driver.neuromuscular import activation, arm_stiffness, muscle_torque
 from coopsteer.driver.steering import (
@@ -199,35 +197,38 @@ def update_status(s, p, rings, sensor):
 
 
 @jit
+def measure(s, p):
+    """Fill ``s.assist.m``: what a real assist measures at this instant (``coopsteer.assist.measured``)."""
+    m, sv, w, se, pr = s.assist.m, s.vehicle, s.wheel, s.estimator, p.road
+    m.t, m.dt_s, m.speed_mps = s.run.t, p.run.dt_s, p.vehicle.speed_mps
+    m.tau_c, m.theta, m.theta_dot = w.tau_c, w.theta, w.theta_dot
+    m.y, m.ydot, m.psi, m.yaw_rate = sv.y, se.ydot_measured, sv.psi, sv.r
+    m.lane_width_m, m.side, m.n_lanes = pr.lane_width_m, pr.side, pr.n_lanes
+    m.lane = lane_of(sv.y, pr.lane_width_m, pr.side, pr.n_lanes)
+    m.target_lane, m.tau_das = s.assist.target_lane, s.assist.tau_das
+    m.w_c, m.w_das, m.status = se.w_c, se.w_das, se.status
+
+
+@jit
 def assist_update(s, p):
-    """Gain (Eq. 12), target lane (Eqs. 13-15) and the assist torque to hold (Eq. 11)."""
-    sa, pa, pr, se, sv = s.assist, p.assist, p.road, s.estimator, s.vehicle
-    if pa.condition == Condition.NONE:
-        sa.target_lane = lane_of(sv.y, pr.lane_width_m, pr.side, pr.n_lanes)
-        sa.K = 0.0
-        sa.tau_das = 0.0
-    elif pa.condition == Condition.GAIN_TUNED:
-        sa.K = gain_value(se.w_das, se.status, pa.k0_nm_per_m, pa.a, pa.b, pa.literal)
-        sa.target_lane, sa.latched = intent_switch(
-            sa.target_lane,
-            sa.latched,
-            se.status,
-            sa.K,
-            pa.k0_nm_per_m,
-            pa.delta_sq,
-            se.ydot_measured,
-            pr.side,
-            pr.n_lanes,
-        )
-    else:
-        sa.K = pa.k0_nm_per_m
-        tlc, beyond = approaching_marker(sv.y, sv.ydot, pr.lane_width_m, pr.side, pr.n_lanes)
-        sa.target_lane = tlc_switch(sa.target_lane, tlc, beyond, pa.tlc_threshold_s)
-    sa.y_d = lane_center(sa.target_lane, pr.lane_width_m, pr.side)
-    sa.e = sa.y_d - sv.y
-    if pa.condition != Condition.NONE:
-        e_p = preview_error(sa.e, sv.psi, pa.preview_m)
-        sa.tau_das = limit(lkas_torque(sa.tau_das, sa.K, e_p, pa.lag_factor), pa.max_torque_nm)
+    """The assist's decision at t: its torque to hold, gain, target lane and authority.
+
+    The condition's design (``coopsteer.assist.library``; Eqs. 11-15 for the paper's two) sees
+    only the measurements. Its torque is limited to ``max_torque_nm``; a torque that is not finite
+    is replaced by zero and its time kept in ``fault_t`` (a user assist's also when over the limit).
+    """
+    sa, pa = s.assist, p.assist
+    measure(s, p)
+    tau, k, target, authority = decide_assist(sa.m, pa, sa)
+    unusable = not math.isfinite(tau) or (pa.condition == Condition.USER and abs(tau) > pa.max_torque_nm)
+    if unusable and sa.fault_t != sa.fault_t:
+        sa.fault_t = s.run.t
+    if not math.isfinite(tau):
+        tau = 0.0
+    sa.K, sa.target_lane, sa.authority = k, target, authority
+    sa.y_d = lane_center(target, p.road.lane_width_m, p.road.side)
+    sa.e = sa.y_d - s.vehicle.y
+    sa.tau_das = limit(tau, pa.max_torque_nm)
 
 
 @jit

@@ -1,0 +1,52 @@
+"""The paper's gain-tuned assist: Eq. 11 torque, Eq. 12 gain, Eqs. 13-14 target switch.
+
+The gain follows the cooperative status (:mod:`coopsteer.assist.gain`); in State II with a low
+enough gain the target moves to the lane the driver heads for (:mod:`coopsteer.assist.lane_change`);
+the torque is the preview lane-keeping law with its first-order lag (:mod:`coopsteer.assist.lkas`).
+"""
+
+from coopsteer._jit import jit
+from coopsteer.assist.gain import GAIN_FORMS, gain_value
+from coopsteer.assist.lane_change import intent_switch
+from coopsteer.assist.lkas import lkas_torque, preview_error
+from coopsteer.model.lag import decay_factor
+from coopsteer.model.road import lane_center
+from coopsteer.records import record_dtype
+
+PARAMS = (
+    ("k0_nm_per_m", "f8", "N*m/m", "K0 of Eq. 12"),
+    ("a", "f8", "s/(N*m^2)", "sigmoid slope of Eq. 12"),
+    ("b", "f8", "N*m^2/s", "sigmoid offset of Eq. 12"),
+    ("literal", "i8", "-", "1: Eq. 12 as printed, 0: the smooth reading"),
+    ("delta_sq", "f8", "-", "delta^2 of Eq. 13"),
+    ("lag_factor", "f8", "-", "exp(-dt / T) of the Eq. 11 lag"),
+    ("preview_m", "f8", "m", "preview distance L = V t_p of Eq. 11"),
+)
+STATE = (("latched", "i8", "-", "1 once the target moved in this State II episode (Eq. 14)"),)
+PARAMS_DTYPE, STATE_DTYPE = record_dtype(PARAMS), record_dtype(STATE)
+
+
+def params(asst, speed_mps: float, dt_s: float) -> dict[str, float]:
+    """``p.assist.gain_tuned`` from the assist settings, the speed [m/s] and the step [s]."""
+    g = asst.gain_tuned
+    return dict(
+        k0_nm_per_m=asst.k0_nm_per_m,
+        a=g.a,
+        b=g.b,
+        literal=GAIN_FORMS[g.gain_form],
+        delta_sq=g.delta_sq,
+        lag_factor=decay_factor(dt_s, asst.lag_s),
+        preview_m=speed_mps * asst.preview_time_s,
+    )
+
+
+@jit
+def update(m, p, s):
+    """One step: ``(tau_das [N*m], K [N*m/m], target lane, authority K/K0)`` from the measurements ``m``."""
+    k = gain_value(m.w_das, m.status, p.k0_nm_per_m, p.a, p.b, p.literal)
+    target, s.latched = intent_switch(
+        m.target_lane, s.latched, m.status, k, p.k0_nm_per_m, p.delta_sq, m.ydot, m.side, m.n_lanes
+    )
+    e = lane_center(target, m.lane_width_m, m.side) - m.y
+    tau = lkas_torque(m.tau_das, k, preview_error(e, m.psi, p.preview_m), p.lag_factor)
+    return tau, k, target, k / p.k0_nm_per_m if p.k0_nm_per_m > 0.0 else 0.0

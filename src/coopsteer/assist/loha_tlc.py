@@ -1,0 +1,75 @@
+"""Level of haptic authority adapted to time to line crossing (after Zwaan, Petermeijer & Abbink 2019).
+
+The FDCA angle law (:mod:`coopsteer.assist.fdca`, its K_y, K_psi and SoHF) with an authority that
+rises as the vehicle nears a lane line:
+
+    LoHA(TLC) = LoHA_min + (LoHA_max - LoHA_min) clip((TLC_high - TLC) / (TLC_high - TLC_low), 0, 1)
+    tau_das   = LoHA (delta_fb - theta)
+
+``TLC`` is Eq. 15's time to the marker the vehicle moves towards (infinite when it moves away).
+``variant = "symmetric"`` applies LoHA(TLC) to the whole torque; ``"asymmetric"`` only to a
+torque that steers away from the approaching line — a torque that helps the vehicle towards it
+gets LoHA_min, so the driver meets resistance only when drifting out. Its target lane follows
+Eq. 15 (the TLC baseline's switch, ``[assist.tlc] threshold_s``), so it keeps the lane the
+driver changes to. Defaults (our choice): LoHA 0.5-3 N*m/rad between TLC 3 s and 0.5 s.
+Authority is reported as LoHA / LoHA_max.
+"""
+
+from coopsteer._jit import jit
+from coopsteer.assist.fdca import reference_angle
+from coopsteer.assist.tlc import approaching_marker, tlc_switch
+from coopsteer.model.road import lane_center
+from coopsteer.records import record_dtype
+
+PARAMS = (
+    ("k_y", "f8", "rad/m", "feedback gain on the lateral error (FDCA's)"),
+    ("k_psi", "f8", "rad/rad", "feedback gain on the heading error (FDCA's)"),
+    ("sohf", "f8", "-", "strength of haptic feedback (FDCA's)"),
+    ("lohs", "f8", "-", "level of haptic support (FDCA's; no feed-forward on a straight road)"),
+    ("asymmetric", "i8", "-", "1: the high authority only against drifting towards the line"),
+    ("loha_min_nm_per_rad", "f8", "N*m/rad", "authority far from the lines"),
+    ("loha_max_nm_per_rad", "f8", "N*m/rad", "authority close to a line"),
+    ("tlc_low_s", "f8", "s", "TLC at and below which the authority is highest"),
+    ("tlc_high_s", "f8", "s", "TLC at and above which the authority is lowest"),
+    ("threshold_s", "f8", "s", "Eq. 15 target switch threshold"),
+)
+STATE = (("loha_nm_per_rad", "f8", "N*m/rad", "the authority of the last step"),)
+PARAMS_DTYPE, STATE_DTYPE = record_dtype(PARAMS), record_dtype(STATE)
+
+
+def params(asst, speed_mps: float, dt_s: float) -> dict[str, float]:
+    """``p.assist.loha_tlc`` from the assist settings."""
+    f, lt = asst.fdca, asst.loha_tlc
+    return dict(
+        k_y=f.k_y,
+        k_psi=f.k_psi,
+        sohf=f.sohf,
+        lohs=f.lohs,
+        asymmetric=int(lt.variant == "asymmetric"),
+        loha_min_nm_per_rad=lt.loha_min_nm_per_rad,
+        loha_max_nm_per_rad=lt.loha_max_nm_per_rad,
+        tlc_low_s=lt.tlc_low_s,
+        tlc_high_s=lt.tlc_high_s,
+        threshold_s=asst.tlc.threshold_s,
+    )
+
+
+@jit
+def authority_at(tlc, p):
+    """LoHA(TLC) [N*m/rad]: linear from LoHA_max at TLC_low to LoHA_min at TLC_high."""
+    share = min(max((p.tlc_high_s - tlc) / (p.tlc_high_s - p.tlc_low_s), 0.0), 1.0)
+    return p.loha_min_nm_per_rad + (p.loha_max_nm_per_rad - p.loha_min_nm_per_rad) * share
+
+
+@jit
+def update(m, p, s):
+    """One step: ``(tau_das [N*m], LoHA [N*m/rad], target lane, LoHA / LoHA_max)``."""
+    tlc, beyond = approaching_marker(m.y, m.ydot, m.lane_width_m, m.side, m.n_lanes)
+    target = tlc_switch(m.target_lane, tlc, beyond, p.threshold_s)
+    pull = reference_angle(lane_center(target, m.lane_width_m, m.side) - m.y, m.psi, p) - m.theta
+    loha = authority_at(tlc, p)
+    if p.asymmetric and pull * m.ydot >= 0.0:  # the torque would help the drift: no added authority
+        loha = p.loha_min_nm_per_rad
+    s.loha_nm_per_rad = loha
+    top = p.loha_max_nm_per_rad
+    return loha * pull, loha, target, loha / top if top > 0.0 else 0.0

@@ -36,8 +36,21 @@ MODULES = (
     "coopsteer.sim.plot",
     "coopsteer.study.conduct",
     "coopsteer.study.sweep",
-    "coopsteer.study.report",
-    "coopsteer.study.table",
+)
+#: Public functions of modules whose other names are helpers.
+FUNCTIONS = (
+    "coopsteer.study.report.build_outputs",
+    "coopsteer.study.report.score_logs",
+    "coopsteer.study.report.statistics",
+    "coopsteer.study.report_html.write_report",
+    "coopsteer.study.report_html.table2_html",
+    "coopsteer.study.report_html.stats_html",
+    "coopsteer.study.table.table2",
+    "coopsteer.study.table.table2_markdown",
+    "coopsteer.study.table.paper_scenario_a",
+    "coopsteer.study.table.comparison_a",
+    "coopsteer.study.figures.bar_chart",
+    "coopsteer.config.Frozen.with_values",
 )
 
 
@@ -61,8 +74,7 @@ def public_names() -> list[str]:
                 names.append(f"{obj.__module__}.{obj.__qualname__}")
     for mod in MODULES:
         names += [f"{mod}.{name}" for name in _defined_here(importlib.import_module(mod))]
-    names.append("coopsteer.config.Frozen.with_values")
-    return sorted(set(names))
+    return sorted(set(names) | set(FUNCTIONS))
 
 
 def enforced_errors(name: str) -> list[str]:

@@ -138,3 +138,22 @@ def test_a_folder_with_an_unreadable_manifest_is_refused_and_left_as_it_is(tmp_p
         run_study(tmp_path, StudyPlan(Settings(), ("A",), 1, 1), progress=False)
     assert (tmp_path / "manifest.json").read_text() == "{not json"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["manifest.json"]  # nothing created
+
+
+def test_the_report_reads_as_a_page_a_colleague_can_use(study_dir):
+    from tests.study.test_report import check_report
+
+    html = (study_dir / "report.html").read_text()
+    page = check_report(html)
+    assert len(page.images) == 7  # Figs. 5 (two participants) and 7-11
+    for words in (
+        "Summary",
+        "Figure 1 (the paper's Fig. 5).",
+        "paper 0.345(0.084)",
+        "Provenance",
+        "git_commit",
+    ):
+        assert words in html, words
+    assert "Settings that differ from the defaults" in html and "None: every setting" in html
+    manifest = json.loads((study_dir / "manifest.json").read_text())
+    assert manifest["provenance"]["python"] and manifest["provenance"]["libraries"]["numpy"]

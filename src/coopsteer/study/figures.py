@@ -10,9 +10,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from coopsteer.sim.plot import PANELS, status_axis  # noqa: E402
-
-CONDITION_LABELS = {"none": "No system", "gain_tuned": "Gain-tuned", "tlc": "TLC"}
-CONDITION_COLORS = {"none": "#777777", "gain_tuned": "#1f77b4", "tlc": "#d62728"}
+from coopsteer.study.labels import condition_color, condition_label  # noqa: E402
 
 
 def lane_change_courses(
@@ -40,7 +38,7 @@ def lane_change_courses(
                 continue
             if col == "state" and cond != "gain_tuned":
                 continue
-            style = dict(color=CONDITION_COLORS[cond], lw=1.0, label=CONDITION_LABELS[cond])
+            style = dict(color=condition_color(cond), lw=1.0, label=condition_label(cond))
             if col == "state":
                 ax.step(t, f[col], where="post", **style)
             else:
@@ -59,57 +57,120 @@ def lane_change_courses(
     plt.close(fig)
 
 
-def bar_chart(
-    table: pd.DataFrame, metric: str, ylabel: str, title: str, path, paper: pd.DataFrame | None = None
-):
-    """Figs. 7-11: mean with SD error bars per condition, scenarios side by side.
+def significance_mark(p: float) -> str:
+    """``***`` for p < 0.001, ``**`` < 0.01, ``*`` < 0.05, else ``""`` (the usual marks)."""
+    if not np.isfinite(p):
+        return ""
+    return next((mark for limit, mark in ((0.001, "***"), (0.01, "**"), (0.05, "*")) if p < limit), "")
 
-    ``table`` has columns ``scenario, condition, metric, mean, sd``; ``paper`` the same for
-    the published values (drawn as hatched bars beside the simulated ones).
+
+def _brackets(ax, x_of: dict[str, float], tops: dict[str, float], pairs: list[tuple[str, str, str]]) -> None:
+    """Draw a bracket with its mark over each significant pair of conditions."""
+    if not pairs:
+        return
+    span = max(tops.values()) or 1.0
+    level = max(tops.values())
+    for a, b, mark in pairs:
+        level += 0.08 * span
+        xa, xb = x_of[a], x_of[b]
+        ax.plot([xa, xa, xb, xb], [level - 0.02 * span, level, level, level - 0.02 * span], color="k", lw=0.8)
+        ax.text((xa + xb) / 2, level, mark, ha="center", va="bottom", fontsize=9)
+    ax.set_ylim(top=level + 0.12 * span)
+
+
+def significant_pairs(stats: pd.DataFrame | None, scenario: str, metric: str) -> list[tuple[str, str, str]]:
+    """(condition a, condition b, mark) of the Holm-corrected Wilcoxon tests with p < 0.05."""
+    if stats is None or stats.empty:
+        return []
+    rows = stats[
+        (stats["scenario"] == scenario) & (stats["metric"] == metric) & (stats["test"] == "wilcoxon")
+    ]
+    out = []
+    for comparison, p in zip(rows["comparison"], rows["p_holm"], strict=True):
+        mark = significance_mark(p)
+        if mark:
+            a, b = comparison.split(" vs ")
+            out.append((a, b, mark))
+    return out
+
+
+def bar_chart(
+    table: pd.DataFrame,
+    metric: str,
+    ylabel: str,
+    title: str,
+    path,
+    paper: pd.DataFrame | None = None,
+    stats: pd.DataFrame | None = None,
+):
+    """Draw Figs. 7-11: mean with SD error bars per condition, scenarios side by side.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Table 2 rows (``scenario, condition, metric, mean, sd``).
+    metric : str
+        The metric to draw.
+    ylabel : str
+        The y axis label (with unit).
+    title : str
+        The figure's title.
+    path : str or Path
+        Where to save it.
+    paper : pandas.DataFrame, optional
+        The published values, drawn as hatched bars beside the simulated ones.
+    stats : pandas.DataFrame, optional
+        :func:`~coopsteer.analysis.repeated_measures` output: significant pairwise differences
+        (Holm-corrected Wilcoxon, p < 0.05) are marked with brackets and stars.
     """
     rows = table[table["metric"] == metric]
     scenarios = sorted(rows["scenario"].unique())
     fig, axes = plt.subplots(
-        1, len(scenarios), figsize=(4.2 * len(scenarios), 3.6), sharey=True, squeeze=False
+        1, len(scenarios), figsize=(4.2 * len(scenarios), 3.9), sharey=True, squeeze=False
     )
+    handles = {}
     for ax, scen in zip(axes[0], scenarios, strict=True):
-        conds = [c for c in CONDITION_LABELS if c in set(rows["condition"])]
-        x = np.arange(len(conds))
+        handles |= _bars(ax, rows, scen, metric, paper)
+        conds = list(rows[rows["scenario"] == scen].drop_duplicates("condition")["condition"])
         sim = rows[rows["scenario"] == scen].set_index("condition").reindex(conds)
-        has_paper = (
-            paper is not None and not paper[(paper["scenario"] == scen) & (paper["metric"] == metric)].empty
-        )
-        width = 0.38 if has_paper else 0.6
-        offset = -width / 2 if has_paper else 0.0
-        ax.bar(
-            x + offset,
-            sim["mean"],
-            width,
-            yerr=sim["sd"],
-            capsize=4,
-            color=[CONDITION_COLORS[c] for c in conds],
-            label="simulated",
-        )
-        if has_paper:
-            pap = paper[(paper["scenario"] == scen) & (paper["metric"] == metric)].set_index("condition")
-            pap = pap.reindex(conds)
-            ax.bar(
-                x + width / 2,
-                pap["mean"],
-                width,
-                yerr=pap["sd"],
-                capsize=4,
-                color="white",
-                edgecolor=[CONDITION_COLORS[c] for c in conds],
-                hatch="//",
-                label="paper",
-            )
-            ax.legend(fontsize=7)
-        ax.set_xticks(x, [CONDITION_LABELS[c] for c in conds])
+        tops = dict(zip(conds, (sim["mean"] + sim["sd"].fillna(0)).fillna(0), strict=True))
+        _brackets(ax, {c: i for i, c in enumerate(conds)}, tops, significant_pairs(stats, scen, metric))
         ax.set_title(f"Scenario {scen}")
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel(ylabel)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    if len(handles) > 1:
+        fig.legend(
+            handles.values(), handles.keys(), loc="lower center", ncol=len(handles), fontsize=8, frameon=False
+        )
+    fig.tight_layout(rect=(0, 0.07 if len(handles) > 1 else 0, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _bars(ax, rows: pd.DataFrame, scen: str, metric: str, paper: pd.DataFrame | None) -> dict:
+    """The simulated bars of one scenario, and the paper's beside them where it has values."""
+    sim = rows[rows["scenario"] == scen].drop_duplicates("condition").set_index("condition")
+    conds = list(sim.index)
+    x = np.arange(len(conds))
+    pap = None
+    if paper is not None:
+        pap = paper[(paper["scenario"] == scen) & (paper["metric"] == metric)].set_index("condition")
+        pap = pap.reindex(conds) if not pap.empty else None
+    width = 0.38 if pap is not None else 0.6
+    offset = -width / 2 if pap is not None else 0.0
+    colors = [condition_color(c) for c in conds]
+    out = {"simulated": ax.bar(x + offset, sim["mean"], width, yerr=sim["sd"], capsize=4, color=colors)}
+    if pap is not None:
+        out["paper (hatched)"] = ax.bar(
+            x + width / 2,
+            pap["mean"],
+            width,
+            yerr=pap["sd"],
+            capsize=4,
+            color="white",
+            edgecolor=colors,
+            hatch="//",
+        )
+    ax.set_xticks(x, [condition_label(c) for c in conds])
+    return out

@@ -1,155 +1,222 @@
 """The study's outputs from its logs: metrics.csv, table2.csv/.md, stats.csv, figures, report.html.
 
 :func:`build_outputs` reads only the folder (manifest and logs), so it serves the virtual
-study and real people's drives (``coopsteer drive``) alike.
+study and real people's drives (``coopsteer drive``) alike. The conditions and scenarios are
+those found in the logs, however many there are.
 """
 
 from __future__ import annotations
 
-import base64
-import html
-import json
 from pathlib import Path
 
 import pandas as pd
 
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics, repeated_measures, segment
+from coopsteer.analysis.stats import RESULT_COLUMNS
+from coopsteer.config import RoadConfig
+from coopsteer.results import (
+    FIGURES,
+    LOGS,
+    METRICS_CSV,
+    STATS_CSV,
+    TABLE2_CSV,
+    TABLE2_MD,
+    read_manifest,
+    write_text_atomic,
+)
 from coopsteer.sim.log import read_parquet
 from coopsteer.study.figures import bar_chart, lane_change_courses
-from coopsteer.study.table import comparison_a, paper_scenario_a, table2, table2_markdown
+from coopsteer.study.labels import condition_label, metric_label, ordered_conditions
+from coopsteer.study.report_html import Figure, write_report
+from coopsteer.study.table import paper_scenario_a, table2, table2_markdown
 
-FIGURES = {  # figure number -> (metric, axis label)
-    7: ("rms_e", "RMS(e) [m]"),
-    8: ("rms_tau_c", "RMS(τ_c) [N·m]"),
-    9: ("max_abs_tau_c", "max|τ_c| [N·m]"),
-    10: ("srr", "SRR [1/s]"),
-    11: ("max_abs_theta", "max|θ| [deg]"),
-}
+#: Paper figure number of each bar chart (Figs. 7-11) and of the time courses (Figs. 5-6).
+BAR_FIGURES = {7: "rms_e", 8: "rms_tau_c", 9: "max_abs_tau_c", 10: "srr", 11: "max_abs_theta"}
+TIME_COURSE_FIGURES = {"A": 5, "B": 6}
+
+
+def _road(meta: dict) -> tuple[float, str]:
+    road, default = meta.get("settings", {}).get("road", {}), RoadConfig()
+    return road.get("lane_width_m", default.lane_width_m), road.get("traffic_side", default.traffic_side)
 
 
 def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
-    """One metrics row per log in ``folder/logs``, and the logs keyed by (scenario, participant, cond)."""
+    """Score every log of a study folder.
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder; its ``logs/*.parquet`` are read.
+
+    Returns
+    -------
+    per_trial : pandas.DataFrame
+        One metrics row per log, with scenario, participant, condition and position first.
+    logs : dict
+        The logs keyed by (scenario, participant, condition).
+    """
     rows, logs = [], {}
-    for path in sorted((folder / "logs").glob("*.parquet")):
+    for path in sorted((folder / LOGS).glob("*.parquet")):
         frame, meta = read_parquet(path)
-        road = meta.get("settings", {}).get("road", {})
-        row = metrics(
-            frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
-        )
+        width, side = _road(meta)
+        row = metrics(frame, lane_width_m=width, traffic_side=side)
         key = (meta.get("scenario"), meta.get("participant"), meta.get("condition"))
-        row.insert(0, "scenario", key[0])
-        row.insert(1, "participant", key[1])
-        row.insert(2, "condition", key[2])
+        for i, (name, value) in enumerate(zip(("scenario", "participant", "condition"), key, strict=True)):
+            row.insert(i, name, value)
         row.insert(3, "position", meta.get("position"))
         row["completed"] = meta.get("completed")
         row["collision_samples"] = meta.get("collisions")
-        row["log"] = f"logs/{path.name}"
+        row["log"] = f"{LOGS}/{path.name}"
         rows.append(row)
         logs[key] = frame
     if not rows:
-        raise FileNotFoundError(f"{folder / 'logs'} holds no trial logs; run the study or drive first")
+        raise FileNotFoundError(f"{folder / LOGS} holds no trial logs; run the study or drive first")
     return pd.concat(rows, ignore_index=True), logs
 
 
-def first_crossing(frame: pd.DataFrame, road: dict) -> float | None:
-    """Time [s] of the CG's marker crossing in the trial's first lane change (the segmentation's)."""
-    seg = segment(
-        frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
-    )
+def first_crossing(frame: pd.DataFrame, meta: dict) -> float | None:
+    """Find the time [s] of the CG's marker crossing in the trial's first lane change.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The log.
+    meta : dict
+        The manifest (its road settings) or the log's metadata.
+
+    Returns
+    -------
+    float or None
+        The crossing time, or None if the trial has no lane change.
+    """
+    width, side = _road(meta)
+    seg = segment(frame, lane_width_m=width, traffic_side=side)
     return seg.lane_changes[0].t_cross if seg.lane_changes else None
 
 
-def time_course_figures(logs: dict, figdir: Path, road: dict) -> list[Path]:
-    """Figs. 5 (Scenario A) and 6 (Scenario B): two participants, every condition."""
+def time_course_figures(logs: dict, figdir: Path, manifest: dict) -> list[Figure]:
+    """Draw Figs. 5-6: the first lane change of two participants per scenario, every condition.
+
+    Parameters
+    ----------
+    logs : dict
+        The logs keyed by (scenario, participant, condition).
+    figdir : Path
+        The folder the PNGs go to.
+    manifest : dict
+        The study's manifest (road settings).
+
+    Returns
+    -------
+    list of Figure
+        The figures with their captions.
+    """
     out = []
-    for fig_no, scen in ((5, "A"), (6, "B")):
-        people = sorted({k[1] for k in logs if k[0] == scen})[:2]
-        for person in people:
+    for scen in sorted({k[0] for k in logs}):
+        number = TIME_COURSE_FIGURES.get(scen)
+        for person in sorted({k[1] for k in logs if k[0] == scen})[:2]:
             trials = {
-                c: logs[(scen, person, c)] for c in ("none", "gain_tuned", "tlc") if (scen, person, c) in logs
+                c: logs[(scen, person, c)]
+                for c in ordered_conditions(k[2] for k in logs if k[:2] == (scen, person))
             }
-            cross = {c: first_crossing(f, road) for c, f in trials.items()}
-            path = figdir / f"fig{fig_no}_{scen}_{person}.png"
-            lane_change_courses(
-                trials, cross, f"Fig. {fig_no}: Scenario {scen}, {person}, first lane change", path
+            cross = {c: first_crossing(f, manifest) for c, f in trials.items()}
+            name = f"fig{number}_{scen}_{person}.png" if number else f"timecourse_{scen}_{person}.png"
+            lane_change_courses(trials, cross, f"Scenario {scen}, {person}, first lane change", figdir / name)
+            shown = ", ".join(condition_label(c) for c in trials)
+            out.append(
+                Figure(
+                    figdir / name,
+                    number,
+                    f"Scenario {scen}, participant {person}: the first lane change in each condition "
+                    f"({shown}), t = 0 at the marker crossing. Lateral position y and target lane y_d, "
+                    "cooperative status (gain-tuned), gain K, driver torque τ_c and assist torque τ_das.",
+                    half=True,
+                )
             )
-            out.append(path)
     return out
 
 
-def _img(path: Path) -> str:
-    data = base64.b64encode(path.read_bytes()).decode()
-    img = f'<img src="data:image/png;base64,{data}" alt="{path.name}">'
-    return f"<figure>{img}<figcaption>{path.name}</figcaption></figure>"
+def bar_figures(table: pd.DataFrame, stats: pd.DataFrame, figdir: Path) -> list[Figure]:
+    """Draw Figs. 7-11: each paper metric's mean ± SD per condition, the paper's beside, significance.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Table 2.
+    stats : pandas.DataFrame
+        The repeated-measures statistics.
+    figdir : Path
+        The folder the PNGs go to.
+
+    Returns
+    -------
+    list of Figure
+        The figures with their captions.
+    """
+    out, paper = [], paper_scenario_a()
+    for number, metric in BAR_FIGURES.items():
+        label = metric_label(metric, METRIC_UNITS[metric])
+        path = figdir / f"fig{number}_{metric}.png"
+        bar_chart(table, metric, label, f"{label}: mean ± SD per condition", path, paper, stats)
+        out.append(
+            Figure(
+                path,
+                number,
+                f"{label}, mean ± SD over participants per condition and scenario; hatched bars: the paper's "
+                "measured values (Scenario A only). Brackets: pairwise Wilcoxon signed-rank tests, "
+                "Holm-corrected, * p < 0.05, ** p < 0.01, *** p < 0.001.",
+            )
+        )
+    return out
 
 
-def _table_html(frame: pd.DataFrame) -> str:
-    return frame.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, classes="t")
+def statistics(per_trial: pd.DataFrame) -> pd.DataFrame:
+    """Run the repeated-measures tests over the conditions in the data (none if only one condition).
+
+    Parameters
+    ----------
+    per_trial : pandas.DataFrame
+        One metrics row per trial.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`~coopsteer.analysis.repeated_measures` output (empty with fewer than two conditions).
+    """
+    conditions = ordered_conditions(per_trial["condition"])
+    if len(conditions) < 2:
+        return pd.DataFrame(columns=list(RESULT_COLUMNS))
+    return repeated_measures(per_trial, list(PAPER_METRICS), conditions=conditions)
 
 
-def write_report(
-    folder: Path,
-    manifest: dict,
-    per_trial: pd.DataFrame,
-    table: pd.DataFrame,
-    stats: pd.DataFrame,
-    figures: list[Path],
-) -> Path:
-    """A self-contained HTML report: tables, figures inline, settings and version."""
-    parts = [
-        "<!doctype html><html><head><meta charset='utf-8'><title>coopsteer study report</title>",
-        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
-        "table.t{border-collapse:collapse;font-size:12px}table.t td,table.t th{padding:2px 6px;"
-        "border-bottom:1px solid #ddd}img{max-width:100%}figure{margin:1em 0}</style></head><body>",
-        "<h1>coopsteer: virtual user study</h1>",
-        f"<p>Version {html.escape(str(manifest.get('version')))}, seed {manifest.get('seed')}, "
-        f"{manifest.get('n_participants', '?')} participants per scenario, scenarios "
-        f"{', '.join(manifest.get('scenarios', []))}. Scenario A is the calibration target (the paper's "
-        "values beside ours); Scenario B is simulated only — its measured values are held out.</p>",
-        "<h2>Table 2 (simulated)</h2>",
-        _table_html(table[table["metric"].isin(PAPER_METRICS)]),
-        "<h2>Scenario A: simulated beside the paper</h2>",
-    ]
-    if (table["scenario"] == "A").any():
-        parts.append(_table_html(comparison_a(table)))
-    parts += [
-        "<h2>Repeated-measures statistics</h2>",
-        _table_html(stats),
-        "<h2>Figures</h2>",
-        *[_img(p) for p in figures],
-        "<h2>Further metrics</h2>",
-        _table_html(table[~table["metric"].isin(PAPER_METRICS)]),
-        "<h2>Every trial</h2>",
-        _table_html(per_trial),
-        "<h2>Settings</h2><pre>",
-        html.escape(json.dumps(manifest.get("settings", {}), indent=1)),
-        "</pre></body></html>",
-    ]
-    path = folder / "report.html"
-    path.write_text("\n".join(parts))
-    return path
+def _write_csv(path: Path, frame: pd.DataFrame) -> None:
+    write_text_atomic(path, frame.to_csv(index=False))
 
 
 def build_outputs(folder: str | Path) -> Path:
-    """Score every log in ``folder`` and write all outputs; returns the report's path."""
+    """Score every log in a study folder and write all outputs (``coopsteer study`` ends with it).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The study or session folder (``manifest.json`` and ``logs/``).
+
+    Returns
+    -------
+    Path
+        The report's path (``report.html``).
+    """
     folder = Path(folder)
-    manifest_path = folder / "manifest.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    manifest = read_manifest(folder) or {}
     per_trial, logs = score_logs(folder)
-    per_trial.to_csv(folder / "metrics.csv", index=False)
+    _write_csv(folder / METRICS_CSV, per_trial)
     extra = [m for m in METRIC_UNITS if m not in PAPER_METRICS and m in per_trial.columns]
-    metric_list = list(PAPER_METRICS) + extra
-    table = table2(per_trial, metric_list, METRIC_UNITS)
-    table.to_csv(folder / "table2.csv", index=False)
-    (folder / "table2.md").write_text(table2_markdown(table, list(PAPER_METRICS)))
-    stats = repeated_measures(per_trial, list(PAPER_METRICS))
-    stats.to_csv(folder / "stats.csv", index=False)
-    figdir = folder / "figures"
+    table = table2(per_trial, list(PAPER_METRICS) + extra, METRIC_UNITS)
+    _write_csv(folder / TABLE2_CSV, table)
+    write_text_atomic(folder / TABLE2_MD, table2_markdown(table, list(PAPER_METRICS)))
+    stats = statistics(per_trial)
+    _write_csv(folder / STATS_CSV, stats)
+    figdir = folder / FIGURES
     figdir.mkdir(exist_ok=True)
-    figures = time_course_figures(logs, figdir, manifest.get("settings", {}).get("road", {}))
-    paper = paper_scenario_a()
-    for no, (metric, label) in FIGURES.items():
-        path = figdir / f"fig{no}_{metric}.png"
-        bar_chart(table, metric, label, f"Fig. {no}: {label}, mean ± SD", path, paper)
-        figures.append(path)
+    figures = time_course_figures(logs, figdir, manifest) + bar_figures(table, stats, figdir)
     return write_report(folder, manifest, per_trial, table, stats, figures)

@@ -20,7 +20,7 @@ import pandas as pd  # noqa: E402
 from coopsteer.analysis import PAPER_METRICS  # noqa: E402
 from coopsteer.config import ConfigError, Settings  # noqa: E402
 from coopsteer.study.conduct import StudyPlan, run_study  # noqa: E402
-from coopsteer.study.figures import CONDITION_COLORS, CONDITION_LABELS  # noqa: E402
+from coopsteer.study.labels import condition_color, condition_label, ordered_conditions  # noqa: E402
 from coopsteer.study.report import build_outputs  # noqa: E402
 
 
@@ -135,7 +135,7 @@ def plot_sweep(table: pd.DataFrame, key: str, out: Path) -> None:
         scenarios = sorted(rows["scenario"].unique())
         fig, axes = plt.subplots(1, len(scenarios), figsize=(4.5 * len(scenarios), 3.4), squeeze=False)
         for ax, scen in zip(axes[0], scenarios, strict=True):
-            for cond, label in CONDITION_LABELS.items():
+            for cond in ordered_conditions(rows["condition"]):
                 r = rows[(rows["scenario"] == scen) & (rows["condition"] == cond)]
                 x = r[key] if numeric else range(len(r))
                 ax.errorbar(
@@ -144,8 +144,8 @@ def plot_sweep(table: pd.DataFrame, key: str, out: Path) -> None:
                     yerr=r["sd"],
                     marker="o",
                     capsize=3,
-                    label=label,
-                    color=CONDITION_COLORS[cond],
+                    label=condition_label(cond),
+                    color=condition_color(cond),
                 )
             ax.set_title(f"Scenario {scen}")
             ax.set_xlabel(key)

@@ -6,21 +6,28 @@ from importlib import resources
 
 import pandas as pd
 
-from coopsteer.config import CONDITIONS
-from coopsteer.study.figures import CONDITION_LABELS
+from coopsteer.study.labels import condition_label, metric_label, ordered_conditions
 
 TABLE2_COLUMNS = ["scenario", "condition", "metric", "unit", "mean", "sd", "n"]
-PAPER_LABELS = {
-    "rms_e": "RMS(e) [m]",
-    "rms_tau_c": "RMS(τ_c) [Nm]",
-    "max_abs_tau_c": "max(|τ_c|) [Nm]",
-    "srr": "SRR [1/s]",
-    "max_abs_theta": "max|θ| [deg]",
-}
 
 
 def table2(per_trial: pd.DataFrame, metrics: list[str], units: dict[str, str]) -> pd.DataFrame:
-    """Mean and sample SD (ddof = 1) over participants, in the columns of Table 2."""
+    """Compute Table 2: mean and sample SD (ddof = 1) over participants per scenario x condition x metric.
+
+    Parameters
+    ----------
+    per_trial : pandas.DataFrame
+        One row per trial with ``scenario``, ``condition`` and the metric columns.
+    metrics : list of str
+        The metrics, in the table's order.
+    units : dict
+        Unit of each metric.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`TABLE2_COLUMNS`, sorted by scenario, metric and condition (the paper's order).
+    """
     rows = []
     for (scen, cond), group in per_trial.groupby(["scenario", "condition"], sort=False):
         for m in metrics:
@@ -37,42 +44,80 @@ def table2(per_trial: pd.DataFrame, metrics: list[str], units: dict[str, str]) -
                 }
             )
     out = pd.DataFrame(rows, columns=TABLE2_COLUMNS)
-    order = {c: i for i, c in enumerate(CONDITIONS)}
+    order = {c: i for i, c in enumerate(ordered_conditions(per_trial["condition"]))}
     out["_c"] = out["condition"].map(order)
     out["_m"] = out["metric"].map({m: i for i, m in enumerate(metrics)})
     return out.sort_values(["scenario", "_m", "_c"]).drop(columns=["_c", "_m"]).reset_index(drop=True)
 
 
 def paper_scenario_a() -> pd.DataFrame:
-    """The published Scenario A values (the calibration target)."""
+    """Read the published Scenario A values of Table 2 (the calibration target).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``scenario, condition, metric, unit, mean, sd``.
+    """
     with resources.files("coopsteer.study").joinpath("table2_scenario_A.csv").open() as f:
         return pd.read_csv(f)
 
 
-def _cell(row) -> str:
-    if row is None or pd.isna(row["mean"]):
+def mean_sd(mean: float, sd: float) -> str:
+    """``mean(SD)`` to three significant digits, as the paper prints its cells; ``–`` if missing."""
+    if pd.isna(mean):
         return "–"
-    return f"{row['mean']:.3g}({row['sd']:.3g})"
+    return f"{mean:.3g}({sd:.3g})" if pd.notna(sd) else f"{mean:.3g}"
+
+
+def _md(text: str) -> str:
+    """A Markdown table cell: pipes escaped so they do not split the cell."""
+    return str(text).replace("|", "\\|")
 
 
 def table2_markdown(table: pd.DataFrame, metrics: list[str]) -> str:
-    """Table 2 in the paper's layout: metrics down, scenario x condition across, mean(SD)."""
+    """Lay Table 2 out as the paper does: metrics down, scenario x condition across, mean(SD).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The output of :func:`table2`.
+    metrics : list of str
+        The metrics to show, in order.
+
+    Returns
+    -------
+    str
+        A GitHub-flavoured Markdown table (pipes inside cells escaped).
+    """
     scenarios = sorted(table["scenario"].unique())
+    conditions = ordered_conditions(table["condition"])
     idx = table.set_index(["scenario", "condition", "metric"])
-    head = "| | " + " | ".join(f"{s}: {CONDITION_LABELS[c]}" for s in scenarios for c in CONDITIONS) + " |"
-    lines = [head, "|" + "---|" * (1 + len(scenarios) * len(CONDITIONS))]
+    cols = [(s, c) for s in scenarios for c in conditions]
+    head = "| | " + " | ".join(_md(f"{s}: {condition_label(c)}") for s, c in cols) + " |"
+    lines = [head, "|" + "---|" * (1 + len(cols))]
     for m in metrics:
-        cells = []
-        for s in scenarios:
-            for c in CONDITIONS:
-                cells.append(_cell(idx.loc[(s, c, m)] if (s, c, m) in idx.index else None))
+        cells = [
+            mean_sd(*idx.loc[(s, c, m), ["mean", "sd"]]) if (s, c, m) in idx.index else "–" for s, c in cols
+        ]
         unit = table.loc[table["metric"] == m, "unit"].iloc[0] if (table["metric"] == m).any() else ""
-        lines.append(f"| {PAPER_LABELS.get(m, f'{m} [{unit}]')} | " + " | ".join(cells) + " |")
+        lines.append(f"| {_md(metric_label(m, unit))} | " + " | ".join(_md(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def comparison_a(table: pd.DataFrame) -> pd.DataFrame:
-    """Simulated Scenario A beside the paper's values, with the simulated-minus-paper difference."""
+    """Set simulated Scenario A beside the paper's values, with the simulated-minus-paper difference.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The output of :func:`table2`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``condition, metric, unit, mean_paper, sd_paper, mean_sim, sd_sim, diff`` for the cells
+        the paper reports.
+    """
     paper = paper_scenario_a()
     sim = table[table["scenario"] == "A"][["condition", "metric", "mean", "sd"]]
     both = paper.merge(sim, on=["condition", "metric"], suffixes=("_paper", "_sim"))

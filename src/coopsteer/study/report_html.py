@@ -1,0 +1,315 @@
+"""The study report as one self-contained HTML page, written to be sent to a colleague.
+
+Top to bottom: what was run and when (version, commit, host), a summary of the headline
+comparisons in words with their statistics, Table 2 laid out as the paper's with the paper's
+values beside the simulated ones, the statistics with significance marks, the figures with
+numbered captions, the further metrics, the settings that differ from the defaults, and
+every trial. Figures are embedded, so the file stands alone.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from coopsteer.analysis import PAPER_METRICS
+from coopsteer.config import changed_settings
+from coopsteer.results import REPORT, write_text_atomic
+from coopsteer.study.figures import significance_mark
+from coopsteer.study.labels import condition_label, metric_label, ordered_conditions
+from coopsteer.study.table import mean_sd, paper_scenario_a
+
+STYLE = """
+body{font-family:system-ui,sans-serif;max-width:1150px;margin:auto;padding:1em 1.5em;color:#222}
+h1{margin-bottom:.1em}.meta{color:#555;margin-top:0}h2{border-bottom:1px solid #ccc;padding-bottom:.2em}
+table{border-collapse:collapse;font-size:13px;margin:.5em 0 1em}
+td,th{padding:3px 8px;border-bottom:1px solid #e3e3e3;text-align:right;vertical-align:top}
+th{background:#f4f4f4;text-align:center}td.l,th.l{text-align:left}
+figure.half{display:inline-block;width:48%;vertical-align:top;margin-right:1%}
+.paper{color:#8a5a00;font-size:11px;display:block}.note{color:#555;font-size:12px}
+figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #eee}
+figcaption{font-size:13px;color:#333;margin-top:.3em}.sig{color:#b00;font-weight:bold}
+details summary{cursor:pointer;color:#1f4e9a}li{margin:.25em 0}
+"""
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A figure of the report: its PNG, the paper's figure number (None if the paper has none), caption."""
+
+    path: Path
+    paper_number: int | None
+    caption: str
+    half: bool = False
+
+
+def _e(value) -> str:
+    return html.escape(str(value))
+
+
+def _unit(unit: str) -> str:
+    """A unit as printed: ``N*m`` -> ``N·m``."""
+    return unit.replace("*", "·")
+
+
+def _p(p: float) -> str:
+    """A p value as a reader wants it, with its significance mark."""
+    if not np.isfinite(p):
+        return "–"
+    text = "< 0.001" if p < 0.001 else f"{p:.3f}"
+    mark = significance_mark(p)
+    return f"{text} <span class='sig'>{mark}</span>" if mark else text
+
+
+def _num(value: float, digits: int = 3) -> str:
+    return "–" if not np.isfinite(value) else f"{value:.{digits}g}"
+
+
+def _header(manifest: dict, per_trial: pd.DataFrame) -> list[str]:
+    prov = manifest.get("provenance", {})
+    scenarios = sorted(per_trial["scenario"].unique())
+    conditions = ordered_conditions(per_trial["condition"])
+    people = per_trial["participant"].nunique()
+    when = ", ".join(
+        x
+        for x in (
+            prov.get("date_utc"),
+            f"coopsteer {manifest.get('version', '?')}",
+            f"commit {prov['git_commit'][:12]}" if prov.get("git_commit") else None,
+            f"host {prov['host']}" if prov.get("host") else None,
+        )
+        if x
+    )
+    return [
+        "<h1>coopsteer: user study report</h1>",
+        f"<p class='meta'>{_e(when)}; seed {_e(manifest.get('seed', '?'))}</p>",
+        f"<p>{len(per_trial)} trials: {people} participants × scenarios {_e(', '.join(scenarios))} × "
+        f"conditions {_e(', '.join(condition_label(c) for c in conditions))}, each participant driving every "
+        "condition in their own random order (within-subject design, Section 5.2 of Nishimura, Wada &amp; "
+        "Sugiyama 2015). Scenario A is the calibration target and the paper's values are shown beside ours; "
+        "the paper's Scenario B values are held out.</p>",
+    ]
+
+
+def _pair_p(stats: pd.DataFrame, scen: str, metric: str, a: str, b: str) -> float:
+    rows = stats[(stats["scenario"] == scen) & (stats["metric"] == metric) & (stats["test"] == "wilcoxon")]
+    hit = rows[rows["comparison"].isin([f"{a} vs {b}", f"{b} vs {a}"])]
+    return float(hit["p_holm"].iloc[0]) if not hit.empty else float("nan")
+
+
+def _omnibus(stats: pd.DataFrame, scen: str, metric: str, test: str) -> pd.Series | None:
+    rows = stats[(stats["scenario"] == scen) & (stats["metric"] == metric) & (stats["test"] == test)]
+    return rows.iloc[0] if not rows.empty else None
+
+
+def _headline(table: pd.DataFrame, stats: pd.DataFrame, scen: str, metric: str) -> str:
+    """One metric of one scenario in words: each condition's mean, its change and p against the first."""
+    rows = table[(table["scenario"] == scen) & (table["metric"] == metric)].set_index("condition")
+    conds = ordered_conditions(rows.index)
+    base = conds[0]
+    unit = rows["unit"].iloc[0]
+    parts = [f"{_e(condition_label(base))} {_num(rows.loc[base, 'mean'])} {_e(_unit(unit))}"]
+    for c in conds[1:]:
+        change = (
+            (rows.loc[c, "mean"] / rows.loc[base, "mean"] - 1) * 100 if rows.loc[base, "mean"] else np.nan
+        )
+        parts.append(
+            f"{_e(condition_label(c))} {_num(rows.loc[c, 'mean'])} ({_num(change, 2)} %, p = "
+            f"{_p(_pair_p(stats, scen, metric, base, c))})"
+        )
+    fried = _omnibus(stats, scen, metric, "friedman")
+    tail = f"; Friedman p = {_p(fried['p'])}" if fried is not None else ""
+    return f"<li><b>{_e(metric_label(metric, unit))}</b>: " + " → ".join(parts) + tail + "</li>"
+
+
+def _summary(table: pd.DataFrame, stats: pd.DataFrame, per_trial: pd.DataFrame) -> list[str]:
+    out = ["<h2>Summary</h2>"]
+    done = int(per_trial["completed"].fillna(False).astype(bool).sum()) if "completed" in per_trial else 0
+    hits = int((per_trial.get("collision_samples", pd.Series(dtype=float)).fillna(0) > 0).sum())
+    out.append(
+        f"<p>{done} of {len(per_trial)} trials reached the scenario's end; {hits} had a collision.</p>"
+    )
+    for scen in sorted(table["scenario"].unique()):
+        out.append(
+            f"<p>Scenario {_e(scen)}, mean over participants (change against the first condition, "
+            "pairwise Wilcoxon signed-rank p, Holm-corrected):</p><ul>"
+        )
+        out += [_headline(table, stats, scen, m) for m in PAPER_METRICS if m in set(table["metric"])]
+        out.append("</ul>")
+    return out
+
+
+def _paper_cell(paper: pd.DataFrame, scen: str, cond: str, metric: str) -> str:
+    hit = paper[(paper["scenario"] == scen) & (paper["condition"] == cond) & (paper["metric"] == metric)]
+    return (
+        f"<span class='paper'>paper {mean_sd(hit['mean'].iloc[0], hit['sd'].iloc[0])}</span>"
+        if len(hit)
+        else ""
+    )
+
+
+def table2_html(table: pd.DataFrame, metrics: list[str], paper: pd.DataFrame | None = None) -> str:
+    """Lay Table 2 out as the paper does: metrics down, scenario × condition across, mean(SD).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Table 2 rows (``scenario, condition, metric, unit, mean, sd``).
+    metrics : list of str
+        The metrics (rows), in order.
+    paper : pandas.DataFrame, optional
+        Published values, printed under the simulated ones where the paper has them.
+
+    Returns
+    -------
+    str
+        An HTML table.
+    """
+    scenarios = sorted(table["scenario"].unique())
+    conds = ordered_conditions(table["condition"])
+    idx = table.set_index(["scenario", "condition", "metric"])
+    head1 = "".join(f"<th colspan='{len(conds)}'>Scenario {_e(s)}</th>" for s in scenarios)
+    head2 = "".join(f"<th>{_e(condition_label(c))}</th>" for _ in scenarios for c in conds)
+    rows = [f"<table><tr><th class='l' rowspan='2'>Metric</th>{head1}</tr><tr>{head2}</tr>"]
+    for m in metrics:
+        unit = idx.xs(m, level="metric")["unit"].iloc[0] if m in idx.index.get_level_values("metric") else ""
+        cells = []
+        for s in scenarios:
+            for c in conds:
+                sim = mean_sd(*idx.loc[(s, c, m), ["mean", "sd"]]) if (s, c, m) in idx.index else "–"
+                extra = _paper_cell(paper, s, c, m) if paper is not None else ""
+                cells.append(f"<td>{_e(sim)}{extra}</td>")
+        rows.append(f"<tr><td class='l'>{_e(metric_label(m, unit))}</td>{''.join(cells)}</tr>")
+    return "".join(rows) + "</table>"
+
+
+def stats_html(stats: pd.DataFrame, conditions: list[str]) -> str:
+    """The repeated-measures statistics as one readable row per scenario × metric, with significance marks.
+
+    Parameters
+    ----------
+    stats : pandas.DataFrame
+        :func:`~coopsteer.analysis.repeated_measures` output.
+    conditions : list of str
+        The conditions compared, in order.
+
+    Returns
+    -------
+    str
+        An HTML table (or a sentence when there is nothing to test).
+    """
+    if stats.empty:
+        return "<p>No statistics: the study has fewer than two conditions.</p>"
+    pairs = [(a, b) for i, a in enumerate(conditions) for b in conditions[i + 1 :]]
+    pair_heads = "".join(f"<th>{_e(condition_label(a))} vs {_e(condition_label(b))}</th>" for a, b in pairs)
+    rows = [
+        "<table><tr><th class='l'>Scenario</th><th class='l'>Metric</th><th>n</th><th>Friedman χ² (p)</th>"
+        "<th>Kendall W</th>"
+        f"<th>RM-ANOVA F (p)</th><th>partial η²</th>{pair_heads}</tr>"
+    ]
+    for (scen, metric), _ in stats.groupby(["scenario", "metric"], sort=False):
+        fr, an = _omnibus(stats, scen, metric, "friedman"), _omnibus(stats, scen, metric, "rm_anova")
+        pair_cells = "".join(f"<td>{_p(_pair_p(stats, scen, metric, a, b))}</td>" for a, b in pairs)
+        rows.append(
+            f"<tr><td class='l'>{_e(scen)}</td><td class='l'>{_e(metric_label(metric))}</td>"
+            f"<td>{int(fr['n'])}</td>"
+            f"<td>{_num(fr['statistic'])} ({_p(fr['p'])})</td><td>{_num(fr['effect_size'])}</td>"
+            f"<td>{_num(an['statistic'])} ({_p(an['p'])})</td><td>{_num(an['effect_size'])}</td>"
+            f"{pair_cells}</tr>"
+        )
+    return "".join(rows) + "</table>"
+
+
+def _figure(fig: Figure, number: int) -> str:
+    data = base64.b64encode(fig.path.read_bytes()).decode()
+    paper = f" (the paper's Fig. {fig.paper_number})" if fig.paper_number else ""
+    kind = " class='half'" if fig.half else ""
+    return (
+        f"<figure{kind}><img src='data:image/png;base64,{data}' alt='{_e(fig.path.name)}'>"
+        f"<figcaption><b>Figure {number}{paper}.</b> {_e(fig.caption)}</figcaption></figure>"
+    )
+
+
+def _settings(manifest: dict) -> list[str]:
+    changed = changed_settings(manifest.get("settings", {}), skip=("assist.condition",))
+    out = ["<h2>Settings that differ from the defaults</h2>"]
+    if not changed:
+        return out + [
+            "<p>None: every setting at its default (<code>coopsteer settings</code> lists them).</p>"
+        ]
+    rows = "".join(
+        f"<tr><td><code>{_e(k)}</code></td><td>{_e(v)}</td><td>{_e(d)}</td></tr>" for k, v, d in changed
+    )
+    return out + [f"<table><tr><th>Setting</th><th>Value</th><th>Default</th></tr>{rows}</table>"]
+
+
+def _provenance(manifest: dict) -> list[str]:
+    prov = dict(manifest.get("provenance", {}))
+    libs = prov.pop("libraries", {}) or {}
+    items = {**prov, **{f"library {k}": v for k, v in libs.items()}}
+    rows = "".join(f"<tr><td class='l'>{_e(k)}</td><td class='l'>{_e(v)}</td></tr>" for k, v in items.items())
+    return ["<h2>Provenance</h2>", f"<table>{rows}</table>" if rows else "<p>Not recorded.</p>"]
+
+
+def write_report(
+    folder: Path,
+    manifest: dict,
+    per_trial: pd.DataFrame,
+    table: pd.DataFrame,
+    stats: pd.DataFrame,
+    figures: list[Figure],
+) -> Path:
+    """Write ``report.html``: summary, Table 2, statistics, figures, settings, provenance, trials.
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder.
+    manifest : dict
+        The study's manifest.
+    per_trial : pandas.DataFrame
+        One metrics row per trial.
+    table : pandas.DataFrame
+        Table 2.
+    stats : pandas.DataFrame
+        The repeated-measures statistics.
+    figures : list of Figure
+        The figures, in the order shown.
+
+    Returns
+    -------
+    Path
+        The report's path.
+    """
+    paper_metrics = [m for m in PAPER_METRICS if m in set(table["metric"])]
+    extra = [m for m in dict.fromkeys(table["metric"]) if m not in PAPER_METRICS]
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>coopsteer study report</title>",
+        f"<style>{STYLE}</style></head><body>",
+        *_header(manifest, per_trial),
+        *_summary(table, stats, per_trial),
+        "<h2>Table 2: the paper's metrics, mean (SD) over participants</h2>",
+        table2_html(table, paper_metrics, paper_scenario_a()),
+        "<p class='note'>Brown: the paper's measured values (Table 2), Scenario A only. RMS(e) in straight "
+        "regions (Eq. 16); RMS(τ_c) (Eq. 17), max|τ_c|, SRR and max|θ| in lane-change regions.</p>",
+        "<h2>Statistics</h2>",
+        stats_html(stats, ordered_conditions(per_trial["condition"])),
+        "<p class='note'>Pairwise columns: Wilcoxon signed-rank p, Holm-corrected per scenario × metric; "
+        "* p &lt; 0.05, ** p &lt; 0.01, *** p &lt; 0.001; – fewer than three complete participants or no "
+        "variance. Paired t tests and all effect sizes are in <code>stats.csv</code>.</p>",
+        "<h2>Figures</h2>",
+        *[_figure(f, i) for i, f in enumerate(figures, 1)],
+        "<h2>Further metrics, mean (SD)</h2>",
+        table2_html(table, extra) if extra else "<p>None.</p>",
+        *_settings(manifest),
+        *_provenance(manifest),
+        "<h2>Every trial</h2><details><summary>one row per trial (also in metrics.csv)</summary>",
+        per_trial.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, na_rep="–"),
+        "</details></body></html>",
+    ]
+    return write_text_atomic(folder / REPORT, "\n".join(parts))

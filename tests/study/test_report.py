@@ -1,0 +1,126 @@
+"""The report and Table 2's Markdown: parsed as a browser and a Markdown renderer would read them."""
+
+import base64
+from html.parser import HTMLParser
+
+import numpy as np
+import pandas as pd
+import pytest
+from markdown_it import MarkdownIt
+
+from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, repeated_measures
+from coopsteer.study.report_html import stats_html, table2_html
+from coopsteer.study.table import table2, table2_markdown
+
+CONDITIONS = ["tlc", "none", "fixed_low", "gain_tuned"]  # one the codes do not know, out of order
+
+
+def per_trial(n=6, seed=0):
+    rng = np.random.default_rng(seed)
+    rows = []
+    for scen in ("A", "B"):
+        for i in range(n):
+            for j, cond in enumerate(CONDITIONS):
+                rows.append(
+                    {"scenario": scen, "participant": f"P{i + 1:02d}", "condition": cond}
+                    | {m: 1.0 + j + rng.normal(0, 0.1) for m in PAPER_METRICS}
+                )
+    return pd.DataFrame(rows)
+
+
+class Tables(HTMLParser):
+    """Every table as a grid of cell texts, colspan and rowspan filled in; every img src."""
+
+    def __init__(self):
+        super().__init__()
+        self.tables, self.images, self._carry, self._cell = [], [], {}, None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "table":
+            self.tables.append([])
+            self._carry = {}
+        elif tag == "tr":
+            self.tables[-1].append([])
+        elif tag in ("td", "th"):
+            self._cell = {"text": "", "span": int(a.get("colspan", 1)), "rows": int(a.get("rowspan", 1))}
+        elif tag == "img":
+            self.images.append(a["src"])
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell["text"] += data
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self._cell is not None:
+            row = self.tables[-1][-1]
+            while len(row) in self._carry:  # a cell of a row above spans down to here
+                self._carry[len(row)] -= 1
+                row.append(None)
+                if not self._carry[len(row) - 1]:
+                    del self._carry[len(row) - 1]
+            for _ in range(self._cell["span"]):
+                if self._cell["rows"] > 1:
+                    self._carry[len(row)] = self._cell["rows"] - 1
+                row.append(self._cell["text"].strip())
+            self._cell = None
+
+
+def parse(html: str) -> Tables:
+    p = Tables()
+    p.feed(html)
+    return p
+
+
+def test_table2_markdown_keeps_every_value_under_its_heading_with_four_conditions():
+    table = table2(per_trial(), list(PAPER_METRICS), METRIC_UNITS)
+    tokens = MarkdownIt("commonmark").enable("table").parse(table2_markdown(table, list(PAPER_METRICS)))
+    rows, row = [], None
+    for tok in tokens:
+        if tok.type == "tr_open":
+            row = []
+        elif tok.type == "inline" and row is not None:
+            row.append(tok.content)
+        elif tok.type == "tr_close":
+            rows.append(row)
+            row = None
+    assert len(rows) == 1 + len(PAPER_METRICS)
+    assert {len(r) for r in rows} == {1 + 2 * len(CONDITIONS)}
+    assert rows[0][1:5] == ["A: No system", "A: Gain-tuned", "A: TLC", "A: fixed_low"]
+    labels = [r[0] for r in rows[1:]]
+    assert "max|τ_c| [N·m]" in labels and "max|θ| [deg]" in labels  # the pipes stay in their cell
+    means = table.set_index(["scenario", "condition", "metric"])["mean"]
+    assert rows[1][4].startswith(f"{means[('A', 'fixed_low', 'rms_e')]:.3g}(")
+
+
+def test_table2_and_stats_html_are_rectangular_grids_in_the_data_order():
+    data = per_trial()
+    table = table2(data, list(PAPER_METRICS), METRIC_UNITS)
+    order = ["none", "gain_tuned", "tlc", "fixed_low"]
+    stats = repeated_measures(data, list(PAPER_METRICS), conditions=order)
+    for html in (table2_html(table, list(PAPER_METRICS)), stats_html(stats, order)):
+        (grid,) = parse(html).tables
+        assert len({len(r) for r in grid}) == 1, grid
+    (grid,) = parse(stats_html(stats, order)).tables
+    assert len(grid[0]) == 7 + 6  # the omnibus columns and one per pair of four conditions
+    assert any("***" in cell for row in grid[1:] for cell in row)  # the effect is large, n = 6
+
+
+@pytest.mark.parametrize("p,mark", [(0.0004, "***"), (0.004, "**"), (0.04, "*"), (0.06, ""), (np.nan, "")])
+def test_significance_marks(p, mark):
+    from coopsteer.study.figures import significance_mark
+
+    assert significance_mark(p) == mark
+
+
+def check_report(html: str) -> Tables:
+    """Every image is an embedded PNG, every table a rectangular grid; returns the parse."""
+    page = parse(html)
+    assert page.images
+    for src in page.images:
+        head, data = src.split(",", 1)
+        assert head == "data:image/png;base64"
+        assert base64.b64decode(data)[:8] == b"\x89PNG\r\n\x1a\n"
+    for grid in page.tables:
+        assert len({len(r) for r in grid}) == 1, grid[:3]
+    return page

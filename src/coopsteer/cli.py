@@ -7,17 +7,65 @@ imported inside each command, so ``coopsteer --help`` starts without pandas, sci
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 from typing import Annotated, Literal
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer vendors its own copy of click (0.2x); older releases use click itself
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+except ImportError:  # pragma: no cover
+    from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from coopsteer import __version__
 from coopsteer.config import CONDITIONS, Settings, load_config
-from coopsteer.errors import UserError, reports_errors
+from coopsteer.errors import BAD_INPUT_EXIT, UserError, one_line, reports_errors
+
+
+class UsageLine(ClickException):
+    """A command-line usage error shown as one line, as every other bad input is."""
+
+    exit_code = BAD_INPUT_EXIT
+
+    def __init__(self, error: UsageError):
+        where = error.ctx.command_path if error.ctx is not None else "coopsteer"
+        message = one_line(error.format_message()).replace("Value error, ", "")
+        super().__init__(f"{message} (see '{where} --help')")
+
+    def show(self, file=None) -> None:
+        """Print ``coopsteer: <message>`` on stderr."""
+        typer.echo(f"coopsteer: {self.format_message()}", err=True)
+
+
+@contextlib.contextmanager
+def _usage_in_one_line():
+    try:
+        yield
+    except NoArgsIsHelpError:
+        raise
+    except UsageError as error:
+        raise UsageLine(error) from None
+
+
+class OneLineGroup(TyperGroup):
+    """The command group: a usage error (unknown option, bad value) is one line and exit code 2."""
+
+    def make_context(self, *args, **kwargs):
+        """Parse the top-level options; a usage error becomes one line."""
+        with _usage_in_one_line():
+            return super().make_context(*args, **kwargs)
+
+    def invoke(self, ctx):
+        """Run the subcommand; a usage error in its options becomes one line."""
+        with _usage_in_one_line():
+            return super().invoke(ctx)
+
 
 app = typer.Typer(
+    cls=OneLineGroup,
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,

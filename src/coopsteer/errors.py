@@ -32,7 +32,7 @@ def one_line(exc: BaseException) -> str:
         Its message with every run of whitespace, newlines included, as one space.
     """
     if isinstance(exc, OSError) and not isinstance(exc, UserError) and exc.filename is not None:
-        text = f"{exc.filename}: {exc.strerror or exc}"
+        text = f"{exc.filename}: {exc.strerror or exc}; check the path and that you may write there"
     else:
         text = str(exc)
     return " ".join(text.split())

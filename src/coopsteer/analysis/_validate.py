@@ -98,7 +98,7 @@ def _check_time(frame: pd.DataFrame, t: np.ndarray) -> float:
         raise MetricsError(
             f"column 't' is not uniformly sampled: the step to {_where(frame, i, t)} is {step[i - 1]:.6g} s, "
             f"the median step is {median:.6g} s (tolerance {SAMPLING_TOLERANCE:.0%}); "
-            "resample the log to a uniform time grid first"
+            "resample the log to a uniform time grid first (coopsteer metrics --resample RATE)"
         )
     return float((t[-1] - t[0]) / (t.size - 1))
 

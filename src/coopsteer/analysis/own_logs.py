@@ -161,6 +161,16 @@ def _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit):
     return row, notes
 
 
+def _check_options(lane_width_m, traffic_side, resample_hz) -> None:
+    """Refuse a bad option before any file is read, naming the option."""
+    if lane_width_m is not None and not (np.isfinite(lane_width_m) and lane_width_m > 0):
+        raise MetricsError(f"--lane-width {lane_width_m} must be a positive number of metres, e.g. 3.5")
+    if traffic_side is not None and traffic_side not in ("left", "right"):
+        raise MetricsError(f"--traffic-side {traffic_side!r} must be left or right")
+    if resample_hz is not None and not (np.isfinite(resample_hz) and resample_hz > 0):
+        raise MetricsError(f"--resample {resample_hz} must be a positive rate in Hz, e.g. 100")
+
+
 def score_files(
     paths: list[str | Path],
     lane_width_m: float | None = None,
@@ -193,6 +203,7 @@ def score_files(
     """
     if time_unit not in TIME_UNITS:
         raise MetricsError(f"time unit {time_unit!r} is not one of {', '.join(TIME_UNITS)}")
+    _check_options(lane_width_m, traffic_side, resample_hz)
     rows, result = [], Scored(pd.DataFrame())
     for path in paths:
         try:
@@ -200,7 +211,7 @@ def score_files(
         except (UserError, FileNotFoundError) as exc:
             if not keep_going:
                 raise
-            result.failures.append(f"{path}: {exc}")
+            result.failures.append(str(exc))
             continue
         rows.append(row)
         result.warnings += notes

@@ -84,6 +84,8 @@ class StudyPlan:
         for source in self.scenarios:
             scenario = load_scenario(source)
             check_scenario(self.settings, scenario, source)
+            if source in seen.values():
+                raise ConfigError(f"scenario {source} is given twice in --scenarios; give each scenario once")
             if scenario.name in seen:
                 raise ConfigError(
                     f"scenarios {seen[scenario.name]} and {source} are both named '{scenario.name}'; "

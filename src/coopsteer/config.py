@@ -1,4 +1,4 @@
-"""Typed, frozen settings for every part of coopsteer, with the defaults of SPEC.md.
+"""Typed, frozen settings for every part of coopsteer, with the defaults of the paper and docs/model.md.
 
 Settings are read from TOML by :func:`load_config`; unknown keys, wrong types and values out
 of range are rejected with a :class:`ConfigError` whose message names the field, the value

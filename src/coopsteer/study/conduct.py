@@ -10,6 +10,7 @@ refuses, so nothing written is mixed up or lost.
 from __future__ import annotations
 
 import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -262,12 +263,18 @@ def _run_distributed(plan, todo, participants, out, workers, scheduler, advance)
     """Submit the trials to a dask.distributed cluster (local processes unless ``scheduler``)."""
     from dask.distributed import Client, LocalCluster, as_completed
 
+    scratch = tempfile.TemporaryDirectory(prefix="coopsteer-dask-")  # removed after, unlike dask's own
     if scheduler:
         client = Client(scheduler)
         cluster = None
     else:
         cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
+            local_directory=scratch.name,
         )
         client = Client(cluster)
     try:
@@ -279,6 +286,7 @@ def _run_distributed(plan, todo, participants, out, workers, scheduler, advance)
         client.close()
         if cluster is not None:
             cluster.close()
+        scratch.cleanup()
 
 
 def conduct_study(

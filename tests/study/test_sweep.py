@@ -9,6 +9,12 @@ from coopsteer.study.sweep import parse_assignment, run_sweep
 
 def test_parse_assignment():
     assert parse_assignment("estimator.window_s=0.25, 1") == ("estimator.window_s", [0.25, 1.0])
+    key, values = parse_assignment("sim.log_every=5,10")
+    assert values == [5, 10] and all(type(v) is int for v in values)  # integer settings can be swept
+    assert Settings().with_values({key: values[0]}).sim.log_every == 5
+    for bad, words in (("assist.condition=none,tlc", "all conditions"), ("sim.log_every=5,5", "twice")):
+        with pytest.raises(ConfigError, match=words):
+            parse_assignment(bad)
     assert parse_assignment("assist.gain_form=smooth,paper-literal")[1] == ["smooth", "paper-literal"]
     with pytest.raises(ConfigError, match="table.field=value"):
         parse_assignment("estimator.window_s")

@@ -1,0 +1,82 @@
+"""The results folder module: output checks, atomic writes, manifests and provenance."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from coopsteer import __version__
+from coopsteer.results import (
+    OutputError,
+    check_file,
+    check_folder,
+    git_commit,
+    provenance,
+    read_manifest,
+    same_study,
+    write_bytes_atomic,
+    write_json_atomic,
+)
+
+
+def test_folders_are_checked_without_creating_anything(tmp_path):
+    assert check_folder(tmp_path / "new" / "deeper") == tmp_path / "new" / "deeper"
+    assert not (tmp_path / "new").exists()
+    (tmp_path / "f.txt").write_text("x")
+    with pytest.raises(OutputError, match="existing file"):
+        check_folder(tmp_path / "f.txt")
+    with pytest.raises(OutputError, match="is a file"):
+        check_folder(tmp_path / "f.txt" / "sub")
+
+
+def test_files_need_an_existing_folder_and_the_right_suffix(tmp_path):
+    assert check_file(tmp_path / "a.csv", (".csv",)) == tmp_path / "a.csv"
+    with pytest.raises(OutputError, match="must end in .csv"):
+        check_file(tmp_path / "a.parquet", (".csv",))
+    with pytest.raises(OutputError, match="is a folder"):
+        check_file(tmp_path, (".csv",))
+    with pytest.raises(OutputError, match="does not exist"):
+        check_file(tmp_path / "no" / "a.csv", (".csv",))
+
+
+def test_an_atomic_write_that_fails_leaves_the_old_file_and_no_temporary(tmp_path):
+    path = tmp_path / "m.json"
+    write_json_atomic(path, {"a": 1})
+    with pytest.raises(TypeError):
+        write_bytes_atomic(path, "text, not bytes")  # fails while writing
+    assert json.loads(path.read_text()) == {"a": 1}
+    assert os.listdir(tmp_path) == ["m.json"]
+
+
+def test_a_manifest_is_read_or_refused_and_studies_compare_without_their_run_keys(tmp_path):
+    assert read_manifest(tmp_path) is None
+    (tmp_path / "manifest.json").write_bytes(b"\xff\xfe")
+    with pytest.raises(OutputError, match="not valid JSON"):
+        read_manifest(tmp_path)
+    a = {"seed": 1, "settings": {"x": 1}, "provenance": {"date_utc": "then"}, "version": "0.1"}
+    assert same_study(a, {**a, "provenance": {"date_utc": "now"}, "version": "0.2"})
+    assert not same_study(a, {**a, "seed": 2})
+
+
+def test_provenance_names_the_version_date_host_python_and_libraries():
+    p = provenance()
+    assert p["coopsteer"] == __version__ and p["python"] == sys.version.split()[0]
+    assert p["date_utc"].endswith("+00:00") and p["host"]
+    assert p["libraries"]["numpy"] and p["libraries"]["pandas"]
+
+
+def test_the_git_commit_is_the_checkouts_and_none_outside_one(tmp_path):
+    assert git_commit(tmp_path) is None
+    src = Path(__file__).resolve().parents[1]
+    head = subprocess.run(["git", "-C", str(src), "rev-parse", "HEAD"], capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("not run from a git checkout")
+    assert git_commit().removesuffix("+dirty") == head.stdout.strip()
+
+
+def test_python_dash_m_and_version():
+    run = subprocess.run([sys.executable, "-m", "coopsteer", "--version"], capture_output=True, text=True)
+    assert run.returncode == 0 and run.stdout.strip() == f"coopsteer {__version__}"

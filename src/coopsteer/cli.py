@@ -94,6 +94,14 @@ def at_least_one(**counts: int) -> None:
             raise UserError(f"--{name} {value} must be 1 or more")
 
 
+def participant_number(text: str) -> int:
+    """``"2"`` or ``"P02"`` -> 2: a participant of the sampled population, by number or id."""
+    digits = text[1:] if text[:1] in ("P", "p") else text
+    if not digits.isdigit() or int(digits) < 1:
+        raise UserError(f"--participant {text!r} must be a number 1 or more or an id like P02")
+    return int(digits)
+
+
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"coopsteer {__version__}")
@@ -118,8 +126,8 @@ def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
     condition: Annotated[str, typer.Option(help="none, gain_tuned or tlc")] = "gain_tuned",
     participant: Annotated[
-        int, typer.Option(help="participant number, 1-based, of the default population")
-    ] = 1,
+        str, typer.Option(help="participant of the sampled population: its number (2) or id (P02)")
+    ] = "1",
     seed: Annotated[int, typer.Option(help="seed of the population and of the trial's noise")] = 2015,
     out: Annotated[Path, typer.Option(help="Parquet log to write (.parquet)")] = Path("run.parquet"),
     plot: Annotated[
@@ -136,15 +144,14 @@ def run(
 
     if condition not in CONDITIONS:
         raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
-    if participant < 1:
-        raise UserError(f"--participant {participant} must be 1 or more")
+    number = participant_number(participant)
     check_file(out, (".parquet",))
     if plot is not None:
         check_file(plot, FIGURE_SUFFIXES, "--plot")
     settings = settings_from(config)
     console = Console(stderr=True)
     with console.status("compiling and simulating (the first run compiles, later ones are cached)"):
-        result = simulate_one(settings, scenario, condition, participant, seed)
+        result = simulate_one(settings, scenario, condition, number, seed)
     result.save(out)
     if plot is not None:
         result.plot(plot)

@@ -32,7 +32,9 @@ class Frozen(BaseModel):
     Other packages derive their own settings tables from it (the real-time rig's, for one).
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, strict=True)
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", validate_default=True, strict=True, allow_inf_nan=False
+    )
 
     def with_values(self, values: dict[str, object]):
         """A copy with some fields replaced by dotted key, validated like a file.

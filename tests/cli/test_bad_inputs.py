@@ -194,12 +194,16 @@ def _broken_values(info) -> list[tuple[str, object]]:
                 out.append((attr, int(bound + step) if whole else float(bound + step)))
     if whole:
         out.append(("whole", 2.5))
+    else:
+        out += [("inf", float("inf")), ("nan", float("nan"))]
     return out
 
 
 def _toml_value(value) -> str:
     if isinstance(value, dict):
         return "{ " + ", ".join(f"{k} = {v}" for k, v in value.items()) + " }"
+    if isinstance(value, float) and not np.isfinite(value):
+        return "nan" if np.isnan(value) else ("inf" if value > 0 else "-inf")
     return json.dumps(value)
 
 
@@ -356,7 +360,7 @@ JUNK = st.one_of(
     WORDS,
     st.booleans(),
     st.lists(st.integers(), max_size=2),
-    st.floats(allow_nan=False) | st.none(),
+    st.floats() | st.none(),
 )
 
 

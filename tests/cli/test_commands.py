@@ -6,6 +6,7 @@ import pytest
 from typer.testing import CliRunner
 
 from coopsteer.cli import app
+from coopsteer.errors import UserError
 from coopsteer.sim.log import read_parquet
 
 runner = CliRunner()
@@ -33,7 +34,7 @@ def test_run_writes_a_log_and_a_figure(tmp_path):
         "--condition",
         "tlc",
         "--participant",
-        2,
+        "P02",  # the id, as drive takes it; the number 2 is the same participant
         "--seed",
         7,
         "--out",
@@ -46,6 +47,15 @@ def test_run_writes_a_log_and_a_figure(tmp_path):
     assert meta["condition"] == "tlc" and meta["participant"] == "P02" and meta["seed"] == 7
     assert png.stat().st_size > 10_000
     assert frame["t"].is_monotonic_increasing
+
+
+def test_a_participant_is_named_by_number_or_id():
+    from coopsteer.cli import participant_number
+
+    assert participant_number("2") == participant_number("P02") == participant_number("p2") == 2
+    for bad in ("0", "P0", "two", "P-1", ""):
+        with pytest.raises(UserError, match="--participant"):
+            participant_number(bad)
 
 
 def test_bad_condition_and_participant(tmp_path):

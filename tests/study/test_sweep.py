@@ -1,5 +1,7 @@
 """Sweeps over one setting."""
 
+import json
+
 import pandas as pd
 import pytest
 
@@ -32,6 +34,9 @@ def test_sweep_writes_one_study_per_value_and_the_combined_table(tmp_path):
     table = run_sweep(tmp_path, Settings(), "assist.k0_nm_per_m", [0.0, 0.5], ("A",), 1, 3)
     assert (tmp_path / "assist.k0_nm_per_m=0" / "report.html").is_file()
     assert (tmp_path / "sweep_rms_e.png").is_file()
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["key"] == "assist.k0_nm_per_m" and manifest["values"] == [0.0, 0.5]
+    assert manifest["provenance"]["python"] and manifest["seed"] == 3
     saved = pd.read_csv(tmp_path / "sweep.csv")
     assert len(saved) == len(table)
     rms = saved[(saved["metric"] == "rms_e") & (saved["condition"] == "gain_tuned")].set_index(

@@ -19,6 +19,14 @@ import pandas as pd  # noqa: E402
 
 from coopsteer.analysis import PAPER_METRICS  # noqa: E402
 from coopsteer.config import ConfigError, Settings  # noqa: E402
+from coopsteer.results import (  # noqa: E402
+    MANIFEST,
+    TABLE2_CSV,
+    check_folder,
+    provenance,
+    write_json_atomic,
+    write_text_atomic,
+)
 from coopsteer.study.conduct import StudyPlan, run_study  # noqa: E402
 from coopsteer.study.labels import condition_color, condition_label, ordered_conditions  # noqa: E402
 from coopsteer.study.report import build_outputs  # noqa: E402
@@ -101,20 +109,36 @@ def run_sweep(
     pandas.DataFrame
         Every Table 2 row of every study, with the value in column ``key`` (also in ``sweep.csv``).
     """
-    out = Path(out)
+    out = check_folder(out)
     plans = [(v, StudyPlan(base.with_values({key: v}), scenarios, participants, seed)) for v in values]
     rows = []
     for value, plan in plans:
         folder = out / _folder_name(key, value)
         run_study(folder, plan, workers=workers)
         build_outputs(folder)
-        table = pd.read_csv(folder / "table2.csv")
+        table = pd.read_csv(folder / TABLE2_CSV)
         table.insert(0, key, value)
         rows.append(table)
     combined = pd.concat(rows, ignore_index=True)
-    combined.to_csv(out / "sweep.csv", index=False)
+    write_json_atomic(out / MANIFEST, _manifest(base, key, values, plans[0][1]))
+    write_text_atomic(out / "sweep.csv", combined.to_csv(index=False))
     plot_sweep(combined, key, out)
     return combined
+
+
+def _manifest(base: Settings, key: str, values: list, plan: StudyPlan) -> dict:
+    """The sweep folder's manifest: what was swept over which base settings, and the provenance."""
+    return {
+        "kind": "sweep",
+        "key": key,
+        "values": values,
+        "studies": [_folder_name(key, v) for v in values],
+        "seed": plan.seed,
+        "scenarios": list(plan.scenarios),
+        "n_participants": plan.n_participants,
+        "settings": base.model_dump(mode="json"),
+        "provenance": provenance(),
+    }
 
 
 def plot_sweep(table: pd.DataFrame, key: str, out: Path) -> None:

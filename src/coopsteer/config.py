@@ -9,11 +9,11 @@ say so; the properties convert them to SI for the code.
 from __future__ import annotations
 
 import json
+import numbers
 import tomllib
 from pathlib import Path
 from typing import Literal, get_args, get_origin
 
-import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from coopsteer.errors import UserError
@@ -294,7 +294,7 @@ def check_seed(seed) -> int:
     int
         The seed; :class:`ConfigError` if it is not a whole number 0 or more.
     """
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ConfigError(f"seed {seed!r} is invalid: use a whole number 0 or more")
     return int(seed)
 

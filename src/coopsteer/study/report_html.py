@@ -88,7 +88,8 @@ def _header(manifest: dict, per_trial: pd.DataFrame) -> list[str]:
     return [
         "<h1>coopsteer: user study report</h1>",
         f"<p class='meta'>{_e(when)}; seed {_e(manifest.get('seed', '?'))}</p>",
-        f"<p>{len(per_trial)} trials: {people} participants × scenarios {_e(', '.join(scenarios))} × "
+        f"<p>{len(per_trial)} trials: {people} participant{'s' if people != 1 else ''} × scenarios "
+        f"{_e(', '.join(scenarios))} × "
         f"conditions {_e(', '.join(condition_label(c) for c in conditions))}, each participant driving every "
         "condition in their own random order (within-subject design, Section 5.2 of Nishimura, Wada &amp; "
         "Sugiyama 2015). Scenario A is the calibration target and the paper's values are shown beside ours; "
@@ -118,12 +119,11 @@ def _headline(table: pd.DataFrame, stats: pd.DataFrame, scen: str, metric: str) 
         change = (
             (rows.loc[c, "mean"] / rows.loc[base, "mean"] - 1) * 100 if rows.loc[base, "mean"] else np.nan
         )
-        parts.append(
-            f"{_e(condition_label(c))} {_num(rows.loc[c, 'mean'])} ({_num(change, 2)} %, p = "
-            f"{_p(_pair_p(stats, scen, metric, base, c))})"
-        )
+        p = _pair_p(stats, scen, metric, base, c)
+        tested = f", p = {_p(p)}" if np.isfinite(p) else ""
+        parts.append(f"{_e(condition_label(c))} {_num(rows.loc[c, 'mean'])} ({_num(change, 2)} %{tested})")
     fried = _omnibus(stats, scen, metric, "friedman")
-    tail = f"; Friedman p = {_p(fried['p'])}" if fried is not None else ""
+    tail = f"; Friedman p = {_p(fried['p'])}" if fried is not None and np.isfinite(fried["p"]) else ""
     return f"<li><b>{_e(metric_label(metric, unit))}</b>: " + " → ".join(parts) + tail + "</li>"
 
 
@@ -135,9 +135,13 @@ def _summary(table: pd.DataFrame, stats: pd.DataFrame, per_trial: pd.DataFrame) 
         f"<p>{done} of {len(per_trial)} trials reached the scenario's end; {hits} had a collision.</p>"
     )
     for scen in sorted(table["scenario"].unique()):
+        n = per_trial.loc[per_trial["scenario"] == scen, "participant"].nunique()
+        tests = (
+            "pairwise Wilcoxon signed-rank p, Holm-corrected" if n >= 3 else "too few participants to test"
+        )
         out.append(
-            f"<p>Scenario {_e(scen)}, mean over participants (change against the first condition, "
-            "pairwise Wilcoxon signed-rank p, Holm-corrected):</p><ul>"
+            f"<p>Scenario {_e(scen)}, mean over {n} participant{'s' if n != 1 else ''} "
+            f"(change against the first condition; {tests}):</p><ul>"
         )
         out += [_headline(table, stats, scen, m) for m in PAPER_METRICS if m in set(table["metric"])]
         out.append("</ul>")

@@ -7,6 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: study test lint bench clean clean-cache
 
 $(STAMP): pyproject.toml
+	@echo "setting up $(VENV): installing coopsteer and its dependencies (a minute or two, quietly)..."
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'

@@ -146,3 +146,12 @@ def test_a_bad_seed_scenario_or_count_is_refused_before_anything_is_written(tmp_
     extra = ("--out", out) if args[0] in ("run", "study", "sweep") else ()
     assert_user_error(invoke(*args, *extra), *words)
     assert not out.exists()
+
+
+def test_a_broken_real_time_layer_is_an_error_not_a_missing_command():
+    import subprocess
+    import sys
+
+    code = "import sys\nsys.modules['coopsteer.realtime.commands'] = None\nimport coopsteer.cli\n"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode != 0 and "import of coopsteer.realtime.commands halted" in run.stderr

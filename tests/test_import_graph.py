@@ -16,6 +16,7 @@ LAYERS = {
     "config": 0,
     "_jit": 0,
     "results": 0,
+    "records": 0,
     "model": 1,
     "estimation": 1,
     "assist": 1,

@@ -61,6 +61,8 @@ def reports_errors(func):
             return func(*args, **kwargs)
         except UserError as exc:
             _exit(exc)
+        except FileNotFoundError as exc:  # always about a path the user gave
+            _exit(exc)
         except OSError as exc:
             if exc.filename is None:
                 raise

@@ -336,6 +336,15 @@ CASES = [
     (["drive", "--headless", "--device", "virtual", "--rig", "in/latin1.toml"], ("UTF-8",)),
     (["drive", "--headless", "--device", "virtual", "--rig", "in/missing.toml"], ("does not exist",)),
     (["drive", "--headless", "--device", "virtual", "--config", "in/bad.toml"], ("not valid TOML",)),
+    # population and claims
+    (["population", "--out", "in/afile.txt"], ("afile.txt",)),
+    (["population", "--out", "in/afile.txt/sub"], ("afile.txt",)),
+    (["population", "--out", "p", "--participants", "0"], ("--participants",)),
+    (["population", "--out", "p", "--seed", "-1"], ("seed -1",)),
+    (["population", "--out", "p", "--config", "in/bad.toml"], ("not valid TOML",)),
+    (["claims", "in/nothing"], ("not a folder",)),
+    (["claims", "in/afile.txt"], ("not a folder",)),
+    (["claims", "in/folder"], ("no trial logs",)),
     # the command line itself
     (["nosuch"], ("No such command",)),
     (["study", "--nope"], ("No such option",)),

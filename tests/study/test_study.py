@@ -145,7 +145,7 @@ def test_the_report_reads_as_a_page_a_colleague_can_use(study_dir):
 
     html = (study_dir / "report.html").read_text()
     page = check_report(html)
-    assert len(page.images) == 7  # Figs. 5 (two participants) and 7-11
+    assert len(page.images) == 8  # Figs. 5 (two participants), 7-11 and the robustness figure
     for words in (
         "Summary",
         "Figure 1 (the paper's Fig. 5).",

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from coopsteer import __version__
+from coopsteer.codes import HandSource
 from coopsteer.config import ConfigError, Settings
 from coopsteer.driver.population import Participant, sample
 from coopsteer.realtime.clock import summarise
@@ -41,7 +42,6 @@ from coopsteer.realtime.safety import INTERRUPTED, STOP_KEY, WINDOW_CLOSED, Faul
 from coopsteer.results import MANIFEST, provenance, read_manifest, write_json_atomic
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.log import read_parquet
-from coopsteer.sim.params import VIRTUAL
 from coopsteer.sim.run import Trial
 from coopsteer.study.design import condition_order, log_name
 
@@ -268,7 +268,7 @@ class Session:
     ) -> DriveResult:
         """Pause screen, then one drive; its log at ``out`` (or ``fault_out`` after a fault)."""
         self.n_drives += 1
-        person = self.device.hand_source != VIRTUAL
+        person = self.device.hand_source != HandSource.VIRTUAL
         lines = {
             "familiarisation": ["Drive on the empty road to get used to the wheel."],
             "practice": ["Practice: drive and overtake as you like."],

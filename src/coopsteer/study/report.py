@@ -24,10 +24,13 @@ from coopsteer.results import (
     read_manifest,
     write_text_atomic,
 )
-from coopsteer.sim.log import read_parquet
+from coopsteer.sim.log import LogError, read_parquet
+from coopsteer.study.claims import check_claims
 from coopsteer.study.figures import bar_chart, lane_change_courses
 from coopsteer.study.labels import condition_label, metric_label, ordered_conditions
-from coopsteer.study.report_html import Figure, write_report
+from coopsteer.study.lane_changes import lane_change_table
+from coopsteer.study.report_html import Figure, frame_html, write_report
+from coopsteer.study.robustness import write_robustness
 from coopsteer.study.table import paper_scenario_a, table2, table2_markdown
 
 #: Paper figure number of each bar chart (Figs. 7-11) and of the time courses (Figs. 5-6).
@@ -70,7 +73,7 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
         rows.append(row)
         logs[key] = frame
     if not rows:
-        raise FileNotFoundError(f"{folder / LOGS} holds no trial logs; run the study or drive first")
+        raise LogError(f"{folder / LOGS} holds no trial logs; run the study or drive first")
     return pd.concat(rows, ignore_index=True), logs
 
 
@@ -219,4 +222,33 @@ def build_outputs(folder: str | Path) -> Path:
     figdir = folder / FIGURES
     figdir.mkdir(exist_ok=True)
     figures = time_course_figures(logs, figdir, manifest) + bar_figures(table, stats, figdir)
-    return write_report(folder, manifest, per_trial, table, stats, figures)
+    sections, more = findings(folder, per_trial)
+    return write_report(folder, manifest, per_trial, table, stats, figures + more, sections)
+
+
+def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Figure]]:
+    """Report the lane changes: robustness (which ones the assist followed) and the paper's claims.
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder (``robustness.csv``, ``followed_by_driver.csv`` and the figure are written).
+    per_trial : pandas.DataFrame
+        One metrics row per trial.
+
+    Returns
+    -------
+    sections : list of str
+        HTML sections for the report.
+    figures : list of Figure
+        The robustness figure with its caption.
+    """
+    events = lane_change_table(folder, per_trial)
+    followed, drivers, figure = write_robustness(folder, events)
+    parts = ["<h2>Robustness: lane changes the assist followed</h2>", frame_html(followed)]
+    parts += ["<h3>Per driver</h3>", frame_html(drivers)]
+    if (per_trial["scenario"] == "A").any():
+        claims = check_claims(folder, events)
+        parts += ["<h2>The paper's Scenario A findings</h2>", frame_html(claims.drop(columns="rule"))]
+    caption = "Share of lane changes the assist's target followed, per driver against the driver's briskness."
+    return parts, [Figure(figure, None, caption)]

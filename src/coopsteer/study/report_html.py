@@ -30,6 +30,7 @@ h1{margin-bottom:.1em}.meta{color:#555;margin-top:0}h2{border-bottom:1px solid #
 table{border-collapse:collapse;font-size:13px;margin:.5em 0 1em}
 td,th{padding:3px 8px;border-bottom:1px solid #e3e3e3;text-align:right;vertical-align:top}
 th{background:#f4f4f4;text-align:center}td.l,th.l{text-align:left}
+table.df td{text-align:left;font-variant-numeric:tabular-nums}
 figure.half{display:inline-block;width:48%;vertical-align:top;margin-right:1%}
 .paper{color:#8a5a00;font-size:11px;display:block}.note{color:#555;font-size:12px}
 figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #eee}
@@ -229,6 +230,22 @@ def stats_html(stats: pd.DataFrame, conditions: list[str]) -> str:
     return "".join(rows) + "</table>"
 
 
+def frame_html(frame: pd.DataFrame) -> str:
+    """Render a table of results as HTML: numbers to four significant digits, missing values as ``–``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table.
+
+    Returns
+    -------
+    str
+        An HTML table.
+    """
+    return frame.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, na_rep="–", classes="df")
+
+
 def _figure(fig: Figure, number: int) -> str:
     data = base64.b64encode(fig.path.read_bytes()).decode()
     paper = f" (the paper's Fig. {fig.paper_number})" if fig.paper_number else ""
@@ -267,8 +284,9 @@ def write_report(
     table: pd.DataFrame,
     stats: pd.DataFrame,
     figures: list[Figure],
+    sections: list[str] = (),
 ) -> Path:
-    """Write ``report.html``: summary, Table 2, statistics, figures, settings, provenance, trials.
+    """Write ``report.html``: summary, Table 2, statistics, findings, figures, settings, provenance, trials.
 
     Parameters
     ----------
@@ -284,6 +302,8 @@ def write_report(
         The repeated-measures statistics.
     figures : list of Figure
         The figures, in the order shown.
+    sections : list of str
+        Further HTML sections, shown after the statistics (the lane-change findings).
 
     Returns
     -------
@@ -306,6 +326,7 @@ def write_report(
         "<p class='note'>Pairwise columns: Wilcoxon signed-rank p, Holm-corrected per scenario × metric; "
         "* p &lt; 0.05, ** p &lt; 0.01, *** p &lt; 0.001; – fewer than three complete participants or no "
         "variance. Paired t tests and all effect sizes are in <code>stats.csv</code>.</p>",
+        *sections,
         "<h2>Figures</h2>",
         *[_figure(f, i) for i, f in enumerate(figures, 1)],
         "<h2>Further metrics, mean (SD)</h2>",
@@ -313,7 +334,7 @@ def write_report(
         *_settings(manifest),
         *_provenance(manifest),
         "<h2>Every trial</h2><details><summary>one row per trial (also in metrics.csv)</summary>",
-        per_trial.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, na_rep="–"),
+        frame_html(per_trial),
         "</details></body></html>",
     ]
     return write_text_atomic(folder / REPORT, "\n".join(parts))

@@ -294,7 +294,7 @@ CASES = [
     (["metrics"], ("logs",)),
     (["metrics", "in/nothing.parquet"], ("does not exist",)),
     (["metrics", "in/nothing.csv"], ("does not exist",)),
-    (["metrics", "in/folder"], ("is a folder",)),
+    (["metrics", "in/folder"], ("in/folder", "ROS 2 bag")),  # a folder is read as a ROS 2 bag
     (["metrics", "in/garbage.parquet"], ("not a readable Parquet",)),
     (["metrics", "in/empty.csv"], ("not a readable CSV",)),
     (["metrics", "in/header_only.csv"], ("0 row",)),

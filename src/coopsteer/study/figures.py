@@ -49,7 +49,8 @@ def lane_change_courses(
         ax.grid(alpha=0.3)
         if col == "state":
             status_axis(ax)
-    axes[0].legend(fontsize=7, loc="best")
+    if axes[0].get_legend_handles_labels()[0]:  # a trial without a lane change draws nothing
+        axes[0].legend(fontsize=7, loc="best")
     axes[-1].set_xlabel("time from marker crossing [s]")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()

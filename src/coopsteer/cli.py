@@ -7,17 +7,65 @@ imported inside each command, so ``coopsteer --help`` starts without pandas, sci
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 from typing import Annotated, Literal
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer vendors its own copy of click (0.2x); older releases use click itself
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+except ImportError:  # pragma: no cover
+    from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from coopsteer import __version__
 from coopsteer.config import CONDITIONS, Settings, load_config
-from coopsteer.errors import UserError, reports_errors
+from coopsteer.errors import BAD_INPUT_EXIT, UserError, one_line, reports_errors
+
+
+class UsageLine(ClickException):
+    """A command-line usage error shown as one line, as every other bad input is."""
+
+    exit_code = BAD_INPUT_EXIT
+
+    def __init__(self, error: UsageError):
+        where = error.ctx.command_path if error.ctx is not None else "coopsteer"
+        message = one_line(error.format_message()).replace("Value error, ", "")
+        super().__init__(f"{message} (see '{where} --help')")
+
+    def show(self, file=None) -> None:
+        """Print ``coopsteer: <message>`` on stderr."""
+        typer.echo(f"coopsteer: {self.format_message()}", err=True)
+
+
+@contextlib.contextmanager
+def _usage_in_one_line():
+    try:
+        yield
+    except NoArgsIsHelpError:
+        raise
+    except UsageError as error:
+        raise UsageLine(error) from None
+
+
+class OneLineGroup(TyperGroup):
+    """The command group: a usage error (unknown option, bad value) is one line and exit code 2."""
+
+    def make_context(self, *args, **kwargs):
+        """Parse the top-level options; a usage error becomes one line."""
+        with _usage_in_one_line():
+            return super().make_context(*args, **kwargs)
+
+    def invoke(self, ctx):
+        """Run the subcommand; a usage error in its options becomes one line."""
+        with _usage_in_one_line():
+            return super().invoke(ctx)
+
 
 app = typer.Typer(
+    cls=OneLineGroup,
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
@@ -46,6 +94,14 @@ def at_least_one(**counts: int) -> None:
             raise UserError(f"--{name} {value} must be 1 or more")
 
 
+def participant_number(text: str) -> int:
+    """``"2"`` or ``"P02"`` -> 2: a participant of the sampled population, by number or id."""
+    digits = text[1:] if text[:1] in ("P", "p") else text
+    if not digits.isdigit() or int(digits) < 1:
+        raise UserError(f"--participant {text!r} must be a number 1 or more or an id like P02")
+    return int(digits)
+
+
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"coopsteer {__version__}")
@@ -70,8 +126,8 @@ def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
     condition: Annotated[str, typer.Option(help="none, gain_tuned or tlc")] = "gain_tuned",
     participant: Annotated[
-        int, typer.Option(help="participant number, 1-based, of the default population")
-    ] = 1,
+        str, typer.Option(help="participant of the sampled population: its number (2) or id (P02)")
+    ] = "1",
     seed: Annotated[int, typer.Option(help="seed of the population and of the trial's noise")] = 2015,
     out: Annotated[Path, typer.Option(help="Parquet log to write (.parquet)")] = Path("run.parquet"),
     plot: Annotated[
@@ -89,8 +145,7 @@ def run(
 
     if condition not in CONDITIONS:
         raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
-    if participant < 1:
-        raise UserError(f"--participant {participant} must be 1 or more")
+    number = participant_number(participant)
     if format_ not in ("parquet", "mcap"):
         raise UserError(f"--format {format_!r} is not a log format; use parquet or mcap")
     check_file(out, (f".{format_}",))
@@ -99,7 +154,7 @@ def run(
     settings = settings_from(config)
     console = Console(stderr=True)
     with console.status("compiling and simulating (the first run compiles, later ones are cached)"):
-        result = simulate_one(settings, scenario, condition, participant, seed)
+        result = simulate_one(settings, scenario, condition, number, seed)
     if format_ == "mcap":
         from coopsteer.logs import export_log
 

@@ -1,4 +1,4 @@
-"""Typed, frozen settings for every part of coopsteer, with the defaults of SPEC.md.
+"""Typed, frozen settings for every part of coopsteer, with the defaults of the paper and docs/model.md.
 
 Settings are read from TOML by :func:`load_config`; unknown keys, wrong types and values out
 of range are rejected with a :class:`ConfigError` whose message names the field, the value
@@ -9,6 +9,7 @@ say so; the properties convert them to SI for the code.
 from __future__ import annotations
 
 import json
+import numbers
 import tomllib
 from pathlib import Path
 from typing import Literal, get_args, get_origin
@@ -30,7 +31,9 @@ class Frozen(BaseModel):
     Other packages derive their own settings tables from it (the real-time rig's, for one).
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, strict=True)
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", validate_default=True, strict=True, allow_inf_nan=False
+    )
 
     def with_values(self, values: dict[str, object]):
         """A copy with some fields replaced by dotted key, validated like a file.
@@ -387,7 +390,20 @@ class DriverPopulationConfig(Frozen):
 
 
 def correlation_matrix(correlation: dict[str, dict[str, float]], names: list[str]) -> np.ndarray:
-    """Symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal."""
+    """Build the symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal.
+
+    Parameters
+    ----------
+    correlation : dict
+        ``{a: {b: r}}``: the correlation r of parameters a and b (``driver.correlation``).
+    names : list of str
+        The parameters, in the matrix's order; pairs naming others are left out.
+
+    Returns
+    -------
+    numpy.ndarray
+        The correlation matrix, shape ``(len(names), len(names))``.
+    """
     index = {n: i for i, n in enumerate(names)}
     c = np.eye(len(names))
     for a, row in correlation.items():
@@ -493,7 +509,7 @@ def check_seed(seed) -> int:
     int
         The seed; :class:`ConfigError` if it is not a whole number 0 or more.
     """
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ConfigError(f"seed {seed!r} is invalid: use a whole number 0 or more")
     return int(seed)
 

@@ -32,7 +32,7 @@ def one_line(exc: BaseException) -> str:
         Its message with every run of whitespace, newlines included, as one space.
     """
     if isinstance(exc, OSError) and not isinstance(exc, UserError) and exc.filename is not None:
-        text = f"{exc.filename}: {exc.strerror or exc}"
+        text = f"{exc.filename}: {exc.strerror or exc}; check the path and that you may write there"
     else:
         text = str(exc)
     return " ".join(text.split())
@@ -60,6 +60,8 @@ def reports_errors(func):
         try:
             return func(*args, **kwargs)
         except UserError as exc:
+            _exit(exc)
+        except FileNotFoundError as exc:  # always about a path the user gave
             _exit(exc)
         except OSError as exc:
             if exc.filename is None:

@@ -10,6 +10,7 @@ refuses, so nothing written is mixed up or lost.
 from __future__ import annotations
 
 import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,6 +85,8 @@ class StudyPlan:
         for source in self.scenarios:
             scenario = load_scenario(source)
             check_scenario(self.settings, scenario, source)
+            if source in seen.values():
+                raise ConfigError(f"scenario {source} is given twice in --scenarios; give each scenario once")
             if scenario.name in seen:
                 raise ConfigError(
                     f"scenarios {seen[scenario.name]} and {source} are both named '{scenario.name}'; "
@@ -260,12 +263,18 @@ def _run_distributed(plan, todo, participants, out, workers, scheduler, advance)
     """Submit the trials to a dask.distributed cluster (local processes unless ``scheduler``)."""
     from dask.distributed import Client, LocalCluster, as_completed
 
+    scratch = tempfile.TemporaryDirectory(prefix="coopsteer-dask-")  # removed after, unlike dask's own
     if scheduler:
         client = Client(scheduler)
         cluster = None
     else:
         cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
+            local_directory=scratch.name,
         )
         client = Client(cluster)
     try:
@@ -277,6 +286,7 @@ def _run_distributed(plan, todo, participants, out, workers, scheduler, advance)
         client.close()
         if cluster is not None:
             cluster.close()
+        scratch.cleanup()
 
 
 def conduct_study(

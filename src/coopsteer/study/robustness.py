@@ -69,6 +69,13 @@ def followed_by_driver(events: pd.DataFrame) -> pd.DataFrame:
 
 def plot_followed_by_briskness(drivers: pd.DataFrame, path: Path) -> Path:
     """Share of a driver's lane changes followed, against the driver's briskness; one panel per scenario."""
+    if drivers.empty:  # no lane changes at all (e.g. short real-time drives): a figure that says so
+        fig, ax = plt.subplots(figsize=(4.5, 3.4))
+        ax.text(0.5, 0.5, "no lane changes", ha="center", va="center")
+        ax.axis("off")
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        return path
     scenarios = sorted(drivers["scenario"].unique())
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.5 * len(scenarios), 3.4), squeeze=False)
     for ax, scenario in zip(axes[0], scenarios, strict=True):

@@ -2,11 +2,12 @@
 zeros the torque and ends the drive with a stop-key fault, its log kept."""
 
 import asyncio
+import threading
 
 import pytest
 
 from coopsteer.realtime.dashboard import Dashboard, health_text, trace_label
-from coopsteer.realtime.live import TRACES, LiveFeed
+from coopsteer.realtime.live import TRACES, LiveFeed, ProcessFeed, drain
 from coopsteer.realtime.loop import DriveHooks, DriveSpec, run_drive
 from coopsteer.realtime.safety import STOP_KEY
 from coopsteer.sim.log import read_parquet
@@ -59,20 +60,64 @@ def test_the_labels_show_the_current_values():
     assert "p99 0.050 ms" in health_text({"p99_ms": 0.05, "max_ms": 1.2, "overruns": 3}, {"kind": "measured"})
 
 
-def test_an_exception_of_the_session_reaches_the_caller(monkeypatch):
-    from coopsteer.realtime import dashboard
+class InProcessView:
+    """Stands in for the dashboard's process: a thread that drains the queue into a LiveFeed."""
+
+    def __init__(self, queue, stop_event):
+        self.feed = LiveFeed(stop_event=stop_event)
+
+        def pump():
+            while drain(queue, self.feed):
+                pass
+
+        self.thread = threading.Thread(target=pump)
+        self.thread.start()
+
+    def join(self):
+        self.thread.join()
+
+
+def test_the_session_runs_beside_the_view_and_its_exception_reaches_the_caller():
+    from coopsteer.realtime.dashboard import run_with_dashboard
+
+    views = []
+
+    def start(queue, stop_event):
+        views.append(InProcessView(queue, stop_event))
+        return views[-1]
 
     def fails(hooks, echo):
         echo("about to fail")
+        hooks.feed.push({"t": 0.0, **{name: 1.0 for name in TRACES}}, {"p99_ms": 0.01})
         raise ValueError("injected")
 
-    async def run(self):  # the app as `run` would, but headless, closed once the work has failed
-        async with self.run_test() as pilot:
-            await _until(lambda: self.finished)
-            await pilot.press("q")
-
-    monkeypatch.setattr(dashboard.Dashboard, "run", lambda self: asyncio.run(run(self)))
     seen = []
     with pytest.raises(ValueError, match="injected"):
-        dashboard.run_with_dashboard(fails, seen.append)
-    assert seen == ["about to fail"]
+        run_with_dashboard(fails, seen.append, start=start)
+    assert seen == ["about to fail"]  # printed once the view has closed
+    [view] = views
+    snap = view.feed.snapshot()
+    assert view.feed.ended and snap["messages"] == ["about to fail"]
+    assert snap["traces"]["K"] == [1.0] and snap["health"] == {"p99_ms": 0.01}
+
+
+def test_the_stop_key_in_the_views_process_reaches_the_drive():
+    import multiprocessing
+
+    mp = multiprocessing.get_context("spawn")
+    queue, stop_event = mp.Queue(), mp.Event()
+    writer, reader = ProcessFeed(queue, stop_event), LiveFeed(stop_event=stop_event)
+    writer.set_progress("Condition 1 of 3: measured drive")
+    writer.start_drive({"kind": "measured"})
+    for _ in range(3000):  # the messages cross a pipe: wait for both (the bound guards a hang only)
+        drain(queue, reader, timeout_s=0.01)
+        if reader.snapshot()["drive"]:
+            break
+    assert reader.snapshot()["progress"] == "Condition 1 of 3: measured drive"
+    assert not writer.stop_requested
+    reader.request_stop()  # the dashboard's S key
+    assert writer.stop_requested
+    writer.end()
+    while drain(queue, reader, timeout_s=30.0):
+        pass
+    assert reader.ended and reader.snapshot()["drive"] == {"kind": "measured"}

@@ -279,3 +279,10 @@ def test_strict_refuses_a_machine_whose_floor_fails(cli, tmp_path, monkeypatch, 
     )
     assert result.exit_code == 2 and "--strict" in result.stderr and "clock floor fails" in result.stderr
     assert not out.exists()
+
+
+def test_live_without_a_terminal_is_refused_before_anything_is_written(cli, tmp_path, patient):
+    out = tmp_path / "never"
+    result = cli("drive", "--headless", "--device", "virtual", "--live", "--rig", patient, "--out", out)
+    assert result.exit_code == 2 and "--live needs a terminal" in result.stderr
+    assert not out.exists()

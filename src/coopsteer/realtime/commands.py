@@ -96,8 +96,9 @@ def _run_drive(plan, answers_file: Path | None, live: bool) -> None:
 
     try:
         if live:
-            from coopsteer.realtime.dashboard import run_with_dashboard
+            from coopsteer.realtime.dashboard import run_with_dashboard, terminal
 
+            terminal()  # refused before anything is written when there is none
             run_with_dashboard(lambda hooks, echo: drive_session(plan, answers_file, hooks, echo), typer.echo)
         else:
             drive_session(plan, answers_file, echo=typer.echo)

@@ -1,17 +1,24 @@
 """The experimenter's live view in the terminal (textual): traces, protocol progress, loop health, stop.
 
-``coopsteer drive --live`` runs the session on a worker thread and this dashboard on the main
-thread. About 30 times a second it draws the last ten seconds of tau_c, tau_das, theta, y, the
-cooperative status I-IV and the gain K as scrolling traces (textual sparklines, each with its
-current value), the protocol's progress (which drive of which condition), the loop's health
-(p99 and maximum period of the last second, overruns, the motor command) and the session's
-messages. **S** (or Esc, or Ctrl-C) is the stop key: the drive stops with zero torque at once
-(a stop-key fault; the log is kept and ``--resume`` continues the session). **Q** stops too
-and closes the dashboard when the session has ended.
+``coopsteer drive --live`` runs this dashboard in a process of its own (drawing it must not take
+the interpreter lock from the haptic thread), fed by the drive through a queue
+(:class:`coopsteer.realtime.live.ProcessFeed`). About 30 times a second it draws the last ten
+seconds of tau_c, tau_das, theta, y, the cooperative status I-IV and the gain K as scrolling
+traces (textual sparklines, each with its current value), the protocol's progress (which drive
+of which condition), the loop's health (p99 and maximum period of the last second, overruns,
+the motor command) and the session's messages. **S** (or Esc, or Ctrl-C) is the stop key: the
+drive stops with zero torque at once (a stop-key fault; the log is kept and ``--resume``
+continues the session). **Q** stops too and closes the dashboard; it closes by itself
+``CLOSE_AFTER_S`` after the session's end.
 """
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import sys
+import threading
+import time
 from collections.abc import Callable
 
 from textual.app import App, ComposeResult
@@ -21,8 +28,12 @@ from textual.css.query import NoMatches
 from textual.widgets import Footer, Header, Sparkline, Static
 
 from coopsteer.codes import Status
-from coopsteer.realtime.live import FEED_RATE_HZ, TRACES, LiveFeed
+from coopsteer.errors import UserError
+from coopsteer.realtime.live import FEED_RATE_HZ, TRACES, LiveFeed, ProcessFeed, drain
 from coopsteer.realtime.loop import DriveHooks
+
+#: The dashboard closes by itself this long after the session has ended [s].
+CLOSE_AFTER_S = 30.0
 
 
 def trace_label(name: str, values: list[float]) -> str:
@@ -54,6 +65,8 @@ class Dashboard(App):
 
     TITLE = "coopsteer drive: experimenter"
     CSS = """
+    Vertical { height: auto; }
+    Horizontal { height: 2; }
     Sparkline { height: 2; width: 1fr; }
     .label { width: 28; }
     #progress { color: $accent; }
@@ -73,14 +86,14 @@ class Dashboard(App):
 
     def compose(self) -> ComposeResult:
         yield Header()
-        yield Static("", id="progress")
-        yield Static("", id="health")
+        yield Static("", id="progress", markup=False)
+        yield Static("", id="health", markup=False)
         with Vertical():
             for name in TRACES:
                 with Horizontal():
-                    yield Static(trace_label(name, []), id=f"label-{name}", classes="label")
+                    yield Static(trace_label(name, []), id=f"label-{name}", classes="label", markup=False)
                     yield Sparkline([], id=f"trace-{name}")
-        yield Static("", id="messages")
+        yield Static("", id="messages", markup=False)
         yield Footer()
 
     def on_mount(self) -> None:
@@ -124,24 +137,77 @@ class Dashboard(App):
             self.exit()
 
 
-def run_with_dashboard(session: Callable[[DriveHooks, Callable[[str], None]], object], echo=print) -> object:
-    """Run ``session(hooks, echo)`` on a worker thread with the dashboard on this one.
+def _feed_from(queue, stop_event, app_holder: dict) -> LiveFeed:
+    """A :class:`LiveFeed` in this (the dashboard's) process, filled from ``queue`` by a thread."""
+    feed = LiveFeed(stop_event=stop_event)
 
-    The session's messages go to the dashboard and, once it closes, to ``echo``; an exception of
-    the session is raised here after the dashboard has closed.
+    def pump() -> None:
+        while drain(queue, feed):
+            pass
+        feed.message("the session has ended; Q closes this view")
+        app = app_holder.get("app")
+        if app is not None:
+            app.finished = True
+        time.sleep(CLOSE_AFTER_S)
+        if app is not None:
+            app.call_from_thread(app.exit)
+
+    threading.Thread(target=pump, name="dashboard-feed", daemon=True).start()
+    return feed
+
+
+def dashboard_main(queue, stop_event, tty: str | None = None) -> None:
+    """The dashboard process: a :class:`Dashboard` of what the drive puts on ``queue``, on the terminal
+    ``tty`` (a child process's standard input is closed; the terminal is opened again)."""
+    if tty is not None:
+        sys.stdin = sys.__stdin__ = open(tty)  # noqa: SIM115 - the process's input until it ends
+    holder: dict = {}
+    feed = _feed_from(queue, stop_event, holder)
+    app = holder["app"] = Dashboard(feed)
+    app.run()
+
+
+def terminal() -> str:
+    """The terminal this process reads from; :class:`UserError` if it reads from none."""
+    if not (sys.stdin is not None and sys.stdin.isatty()):
+        raise UserError("--live needs a terminal to draw the dashboard in; run it in one, or drop --live")
+    return os.ttyname(sys.stdin.fileno())
+
+
+def _start_process(queue, stop_event):
+    process = multiprocessing.get_context("spawn").Process(
+        target=dashboard_main,
+        args=(queue, stop_event, terminal()),
+        name="coopsteer-dashboard",
+        daemon=True,
+    )
+    process.start()
+    return process
+
+
+def run_with_dashboard(
+    session: Callable[[DriveHooks, Callable[[str], None]], object], echo=print, start=_start_process
+) -> object:
+    """Run ``session(hooks, echo)`` here with the dashboard in its own process (``start(queue, stop)``).
+
+    The session's messages go to the dashboard and, once it has closed, to ``echo``; an exception of
+    the session is raised after the dashboard has closed.
     """
-    feed = LiveFeed()
+    mp = multiprocessing.get_context("spawn")
+    queue, stop_event = mp.Queue(maxsize=2000), mp.Event()
+    view = start(queue, stop_event)
+    feed = ProcessFeed(queue, stop_event)
     lines: list[str] = []
 
     def say(text: str) -> None:
         lines.append(text)
         feed.message(text)
 
-    result: dict = {}
-    app = Dashboard(feed, lambda: result.update(value=session(DriveHooks(feed=feed), say)))
-    app.run()
-    for line in lines:
-        echo(line)
-    if app.error is not None:
-        raise app.error
-    return result.get("value")
+    try:
+        return session(DriveHooks(feed=feed), say)
+    finally:
+        feed.end()
+        view.join()
+        queue.cancel_join_thread()  # what the closed view did not read is dropped, not waited for
+        for line in lines:
+            echo(line)

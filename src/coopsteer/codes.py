@@ -78,7 +78,18 @@ BUILTIN_CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition if c != Con
 
 
 def condition_label(key: str) -> str:
-    """The label of a condition in figures: the built-in's name, or a user assist's own name."""
+    """Return the label of a condition in figures: a built-in's name, or a user assist's own.
+
+    Parameters
+    ----------
+    key : str
+        A built-in condition's key (``"gain_tuned"``) or a user assist's ``path.py:name``.
+
+    Returns
+    -------
+    str
+        The label (``"Gain-tuned"``; ``"name"`` for a user assist).
+    """
     try:
         return Condition.from_key(key).label
     except ValueError:

@@ -17,7 +17,10 @@ def test_parse_assignment():
     for bad, words in (("assist.condition=none,tlc", "all conditions"), ("sim.log_every=5,5", "twice")):
         with pytest.raises(ConfigError, match=words):
             parse_assignment(bad)
-    assert parse_assignment("assist.gain_tuned.gain_form=smooth,paper-literal")[1] == ["smooth", "paper-literal"]
+    assert parse_assignment("assist.gain_tuned.gain_form=smooth,paper-literal")[1] == [
+        "smooth",
+        "paper-literal",
+    ]
     with pytest.raises(ConfigError, match="table.field=value"):
         parse_assignment("estimator.window_s")
 

@@ -128,11 +128,14 @@ def test_study_refuses_bad_counts(tmp_path):
         (("study", "--scenarios", "A,X"), ("no scenario 'X'",)),
         (("sweep", "--set", "assist.k0_nm_per_m=0.5", "--seed", -2), ("seed -2",)),
         (("calibrate", "--participants", 0), ("--participants 0",)),
-        (("calibrate", "--evals", -1), ("--evals -1",)),
+        (("calibrate", "--budget", 0), ("--budget 0",)),
+        (("calibrate", "--param", "driver.nonsense"), ("--param 'driver.nonsense'",)),
+        (("calibrate", "--score", "--param", "driver.wander_m"), ("--param", "--score")),
+        (("calibrate", "--span", 1.5), ("--span 1.5",)),
     ],
 )
 def test_a_bad_seed_scenario_or_count_is_refused_before_anything_is_written(tmp_path, args, words):
     out = tmp_path / "out"
-    extra = ("--out", out) if args[0] in ("run", "study", "sweep") else ()
+    extra = ("--out", out) if args[0] in ("run", "study", "sweep", "calibrate") else ()
     assert_user_error(invoke(*args, *extra), *words)
     assert not out.exists()

@@ -153,46 +153,51 @@ def sweep(
     typer.echo(f"{len(values)} studies, {len(table)} rows -> {(out / 'sweep.csv').resolve()}")
 
 
-CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")
-
-
 @app.command()
 @reports_errors
 def calibrate(
-    participants: Annotated[int, typer.Option(help="virtual participants per evaluation")] = 10,
-    seed: Annotated[int, typer.Option(help="seed of the calibration population")] = 1,
-    evals: Annotated[int, typer.Option(help="Nelder-Mead evaluations; 0 only scores the settings")] = 0,
+    out: Annotated[
+        Path, typer.Option(help="calibration folder (resumed if it holds this calibration)")
+    ] = Path("calibration"),
+    participants: Annotated[
+        int, typer.Option(help="virtual participants per evaluation (>= 100 advised)")
+    ] = 100,
+    seed: Annotated[int, typer.Option(help="seed of the calibration population and of the search")] = 1,
+    budget: Annotated[int, typer.Option(help="Optuna evaluations to add to the folder's search")] = 20,
     param: Annotated[
         list[str] | None,
-        typer.Option(help="a parameter to fit: driver.<name> (its mean) or <table>.<field>; repeatable"),
+        typer.Option(help="a parameter to fit: driver.<name> (mean), driver.<name>.sd or <table>.<field>"),
     ] = None,
+    span: Annotated[
+        float, typer.Option(help="search range: this share either side of the current value")
+    ] = 0.3,
+    workers: Annotated[int, typer.Option(help="local worker processes of the study runner")] = 1,
+    score: Annotated[bool, typer.Option("--score", help="only score the settings (no search)")] = False,
     config: ConfigOpt = None,
 ):
-    """Score (and optionally fit) the driver population against the paper's Scenario A values."""
-    from coopsteer.study.calibrate import calibrate as fit
-    from coopsteer.study.calibrate import current_value, evaluate
+    """Fit the driver population to the paper's Scenario A (means, SDs, stated findings) with Optuna."""
+    from coopsteer.study import calibrate as cal
 
-    if participants < 1:
-        raise UserError(f"--participants {participants} must be 1 or more")
-    if evals < 0:
-        raise UserError(f"--evals {evals} must be 0 (score only) or more")
+    if workers < 1:
+        raise UserError(f"--workers {workers} must be 1 or more")
     settings = settings_from(config)
-    names = list(param or CALIBRATED)
-    for name in names:
-        try:
-            current_value(settings, name)
-        except (AttributeError, ValueError):
-            raise UserError(
-                f"--param {name!r} is not a setting; use driver.<parameter> or e.g. vehicle.feel_factor"
-            ) from None
-    if evals > 0:
-        best, value, table, followed = fit(settings, names, participants, seed, evals)
-        typer.echo("fitted: " + ", ".join(f"{k} = {v:.4g}" for k, v in best.items()))
+    if score:
+        if param:
+            raise UserError("--param names parameters to search; drop it with --score, or drop --score")
+        cal.CalibrationPlan(settings, (), participants, seed, span)
+        result = cal.evaluate(settings, participants, seed, out / "score", workers)
     else:
-        value, table, followed = evaluate(settings, participants, seed)
-    pivot = table.pivot(index="metric", columns="condition", values="mean")
-    typer.echo(pivot.round(3).to_string())
-    typer.echo(f"loss {value:.2f}; gain-tuned lane changes followed by the target switch: {followed:.1%}")
+        plan = cal.CalibrationPlan(settings, tuple(param or cal.CALIBRATED), participants, seed, span)
+        study = cal.calibrate(out, plan, budget, workers)
+        best = study.best_trial
+        typer.echo(
+            f"best of {len(study.trials)} evaluations (#{best.number}): "
+            + ", ".join(f"{k} = {v:.4g}" for k, v in best.params.items())
+        )
+        result = cal.score_folder(out / "candidates" / f"{best.number:04d}", seed)
+    typer.echo(cal.comparison(result).round(3).to_string(index=False))
+    typer.echo(", ".join(f"{k} {v:.3g}" for k, v in result.terms.items()) + f"; loss {result.loss:.3g}")
+    typer.echo(f"-> {out.resolve()}")
 
 
 @app.command()

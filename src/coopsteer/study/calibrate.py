@@ -1,115 +1,322 @@
-"""Calibration of the virtual driver population on Scenario A (and only on Scenario A).
+"""Calibration of the virtual driver population on Scenario A (and only on Scenario A), on Optuna.
 
 The method, documented in ``docs/calibration.md`` and run by ``coopsteer calibrate``:
-simulate Scenario A in all three conditions for ``n`` participants of a candidate population,
-score the logs with the study's own metrics, and compare the mean and SD of each of the
-paper's five metrics with the published values (``table2_scenario_A.csv``). The loss is
 
-    sum over condition x metric of ((mean_sim - mean_paper) / sd_paper)^2
-    + 0.5 * the same for the SDs
-    + 20 * the share of gain-tuned lane changes the assist did not follow.
+1. a candidate population (the settings with the searched parameters replaced) drives Scenario A
+   in all three conditions, ``n`` participants (>= 100 by default: a five-person SD is itself
+   noisy), through the study's own runner (:func:`coopsteer.study.conduct.run_study`) into a
+   candidate folder, scored with the study's own metrics;
+2. the loss (:func:`loss_terms`) is
 
-The last term encodes what the paper reports in words: with the gain-tuned assist, the
-target lane switched in every lane change (Section 6.1, Section 7). A Nelder-Mead search
-over the chosen parameters (population means ``driver.<name>``, or the simulator's
-``vehicle.feel_factor``) minimises it. Scenario B is never looked at.
+       sum over the 15 cells of ((mean_sim - mean_paper) / sd_paper)^2           (means)
+     + sum over the 15 cells of (ln(sd_sim / sd_paper) / 0.5)^2                   (spreads)
+     + 4 * sum over the soft claims of max(0, 0.75 - share of five-person draws)  (findings)
+     + max(0, |median switch-time difference| - 0.3 s) / 0.1 s                    (timing)
+
+   where the claims are the paper's stated Scenario A findings (:mod:`coopsteer.study.claims`)
+   except the status sequence, whose IV/III phase follows the target switch. **No term rewards
+   the assist for following the driver**, and Scenario B is never looked at;
+3. Optuna's TPE sampler (seeded) searches the chosen parameters within ``± span`` of their
+   current values (clipped into their bounds). The study is stored in the output folder
+   (``optuna.journal``), so a run that stops is resumed by running the same command again; every
+   evaluation's terms are kept as trial attributes, ``history.csv`` and ``history.png`` show the
+   search, ``best.toml`` holds the best values as a settings file.
 """
 
 from __future__ import annotations
 
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
-from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics
-from coopsteer.config import CONDITIONS, Settings, settings_from_dict
-from coopsteer.driver.population import sample
-from coopsteer.scenario import load_scenario
-from coopsteer.sim.run import Trial, run_trial
+from coopsteer import __version__
+from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS
+from coopsteer.config import ConfigError, Settings, check_seed, settings_from_dict
+from coopsteer.study.claims import CLAIMS, TIMING_TOLERANCE_S, evaluate_claims, five_person_draws, wide
+from coopsteer.study.conduct import StudyPlan, refuse_other, run_study
+from coopsteer.study.lane_changes import lane_change_table
+from coopsteer.study.report import score_logs
 from coopsteer.study.table import paper_scenario_a, table2
 
-MISSED_SWITCH_WEIGHT = 20.0
+#: The parameters searched when none are named: lane-change briskness, motor noise, lane wander
+#: and the simulator's share of aligning torque (``docs/calibration.md``).
+CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")
+#: Half-width of an SD ratio's tolerance on the log scale: ln 1.6 ~ 0.47, ln 0.6 ~ -0.51.
+SD_LOG_TOLERANCE = 0.5
+CLAIM_WEIGHT = 4.0
+CLAIM_TARGET = 0.75
+TIMING_SCALE_S = 0.1
+SOFT_CLAIMS = tuple(c.key for c in CLAIMS if c.soft and c.kind != "timing")
 
 
-def simulate_a(settings: Settings, n: int, seed: int) -> tuple[pd.DataFrame, float]:
-    """Per-trial metrics of Scenario A, all conditions, for ``n`` participants; and the mean share of
-    gain-tuned lane changes the target followed (``target_followed``; 1 for a trial without any)."""
-    scenario = load_scenario("A")
-    rows = []
-    for person in sample(n, seed, settings.driver):
-        for cond in CONDITIONS:
-            result = run_trial(Trial(settings.with_condition(cond), person, scenario, seed))
-            row = metrics(result.to_pandas())
-            row.insert(0, "scenario", "A")
-            row.insert(1, "participant", person.id)
-            row.insert(2, "condition", cond)
-            rows.append(row)
-    per_trial = pd.concat(rows, ignore_index=True)
-    followed = per_trial.loc[per_trial["condition"] == "gain_tuned", "target_followed"]
-    return per_trial, float(followed.fillna(1.0).mean())
+@dataclass(frozen=True)
+class Evaluation:
+    """A candidate population scored on Scenario A: loss, its terms, Table 2, the claims, the spread."""
 
-
-def loss(
-    table: pd.DataFrame, followed: float = 1.0, paper: pd.DataFrame | None = None, sd_weight: float = 0.5
-) -> float:
-    """Distance of a simulated Scenario A table from the paper's (see the module docstring)."""
-    paper = paper_scenario_a() if paper is None else paper
-    both = paper.merge(table[table["scenario"] == "A"], on=["condition", "metric"], suffixes=("_p", "_s"))
-    z_mean = (both["mean_s"] - both["mean_p"]) / both["sd_p"]
-    z_sd = (both["sd_s"] - both["sd_p"]) / both["sd_p"]
-    return float(
-        np.nansum(z_mean**2) + sd_weight * np.nansum(z_sd**2) + MISSED_SWITCH_WEIGHT * (1 - followed)
-    )
+    loss: float
+    terms: dict
+    table: pd.DataFrame
+    claims: pd.DataFrame
+    spread: pd.DataFrame
 
 
 def current_value(settings: Settings, name: str) -> float:
-    """The value a calibration parameter has now: ``driver.<p>`` (its mean) or ``<table>.<field>``."""
-    table, field = name.split(".", 1)
-    node = getattr(getattr(settings, table), field)
-    return float(node.mean if table == "driver" else node)
+    """A parameter's value: ``driver.<p>`` (its mean), ``driver.<p>.sd`` or ``<table>.<field>``."""
+    parts = name.split(".")
+    if parts[0] == "driver" and len(parts) in (2, 3):
+        d = getattr(settings.driver, parts[1])
+        return float(getattr(d, parts[2] if len(parts) == 3 else "mean"))
+    if len(parts) != 2:
+        raise AttributeError(name)
+    return float(getattr(getattr(settings, parts[0]), parts[1]))
+
+
+def check_parameters(settings: Settings, names: list[str]) -> None:
+    """ConfigError naming the first parameter that is not a number the calibration can set."""
+    for name in names:
+        try:
+            current_value(settings, name)
+        except (AttributeError, TypeError, ValueError):
+            raise ConfigError(
+                f"--param {name!r} is not a setting; use driver.<parameter>, driver.<parameter>.sd "
+                "or <table>.<field> such as vehicle.feel_factor"
+            ) from None
 
 
 def with_values(settings: Settings, values: dict[str, float]) -> Settings:
-    """Settings with calibration parameters replaced (driver means are clipped into their bounds)."""
+    """Settings with calibration parameters replaced (driver means clipped into their bounds)."""
     data = settings.model_dump()
     for name, value in values.items():
-        table, field = name.split(".", 1)
-        if table == "driver":
-            d = data["driver"][field]
-            d["mean"] = float(np.clip(value, d["low"], d["high"]))
+        parts = name.split(".")
+        if parts[0] == "driver":
+            d = data["driver"][parts[1]]
+            if len(parts) == 3:
+                d[parts[2]] = float(value)
+            else:
+                d["mean"] = float(np.clip(value, d["low"], d["high"]))
         else:
-            data[table][field] = float(value)
+            data[parts[0]][parts[1]] = float(value)
     return settings_from_dict(data)
 
 
-def evaluate(settings: Settings, n: int = 10, seed: int = 1) -> tuple[float, pd.DataFrame, float]:
-    """Loss, Table 2 (Scenario A, paper metrics) and followed-switch share of the settings."""
-    per_trial, followed = simulate_a(settings, n, seed)
+def search_space(settings: Settings, names: list[str], span: float) -> dict[str, tuple[float, float]]:
+    """``name -> (low, high)``: ``± span`` of the current value, within a driver parameter's bounds."""
+    space = {}
+    for name in names:
+        value = current_value(settings, name)
+        low, high = value * (1 - span), value * (1 + span)
+        if value == 0:
+            low, high = 0.0, span
+        parts = name.split(".")
+        if parts[0] == "driver" and len(parts) == 2:
+            d = getattr(settings.driver, parts[1])
+            low, high = max(low, d.low), min(high, d.high)
+        space[name] = (min(low, high), max(low, high))
+    return space
+
+
+def five_person_spread(per_trial: pd.DataFrame, seed: int) -> pd.DataFrame:
+    """Per cell, the 5th-95th percentiles of the mean and SD of five-person draws of the study."""
+    rows = []
+    for metric in PAPER_METRICS:
+        x = wide(per_trial, metric)
+        draws = five_person_draws(x.shape[0], seed)
+        means = np.array([x[d].mean(axis=0) for d in draws])
+        sds = np.array([x[d].std(axis=0, ddof=1) for d in draws])
+        for j, cond in enumerate(("none", "gain_tuned", "tlc")):
+            m5, m95 = np.percentile(means[:, j], [5, 95])
+            s5, s95 = np.percentile(sds[:, j], [5, 95])
+            rows.append(
+                {
+                    "metric": metric,
+                    "condition": cond,
+                    "mean_p5": m5,
+                    "mean_p95": m95,
+                    "sd_p5": s5,
+                    "sd_p95": s95,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def loss_terms(table: pd.DataFrame, claims: pd.DataFrame) -> dict:
+    """The loss's four terms (module docstring) from Table 2 of Scenario A and the claims table."""
+    both = paper_scenario_a().merge(table, on=["condition", "metric"], suffixes=("_p", "_s"))
+    z_mean = (both["mean_s"] - both["mean_p"]) / both["sd_p"]
+    z_sd = np.log(both["sd_s"] / both["sd_p"]) / SD_LOG_TOLERANCE
+    value = claims.set_index("claim")["value"]
+    shares = value.reindex(list(SOFT_CLAIMS)).fillna(0.0)
+    timing = value.get("switch_timing_similar", np.nan)
+    return {
+        "means": float(np.nansum(z_mean**2)),
+        "spreads": float(np.nansum(z_sd**2)),
+        "claims": float(CLAIM_WEIGHT * np.maximum(0.0, CLAIM_TARGET - shares).sum()),
+        "timing": float(max(0.0, timing - TIMING_TOLERANCE_S) / TIMING_SCALE_S)
+        if np.isfinite(timing)
+        else 0.0,
+        "means_within_1sd": int((z_mean.abs() <= 1).sum()),
+        "sd_ratios_in_range": int((both["sd_s"] / both["sd_p"]).between(0.6, 1.6).sum()),
+    }
+
+
+def evaluate(settings: Settings, n: int, seed: int, folder: Path, workers: int = 1) -> Evaluation:
+    """Simulate Scenario A for ``n`` participants into ``folder`` (logs removed after scoring) and score.
+
+    ``folder`` keeps ``manifest.json``, ``metrics.csv``, ``lane_changes.csv`` and ``claims.csv``.
+    """
+    run_study(folder, StudyPlan(settings, ("A",), n, seed), progress=False, workers=workers)
+    per_trial = score_logs(folder)[0]
+    per_trial.to_csv(folder / "metrics.csv", index=False)
+    events = lane_change_table(folder, per_trial[per_trial["condition"] != "none"])
+    events.to_csv(folder / "lane_changes.csv", index=False)
+    shutil.rmtree(folder / "logs")  # about 1.5 MB a trial; the scores above are what is kept
+    return score_folder(folder, seed)
+
+
+def score_folder(folder: Path, seed: int) -> Evaluation:
+    """The :class:`Evaluation` of a scored candidate folder (its metrics and lane-change tables)."""
+    per_trial = pd.read_csv(folder / "metrics.csv")
+    events = pd.read_csv(folder / "lane_changes.csv")
+    events["states"] = events["states"].fillna("")
     table = table2(per_trial, list(PAPER_METRICS), METRIC_UNITS)
-    return loss(table, followed), table, followed
+    claims = evaluate_claims(per_trial, events, seed)
+    claims.to_csv(folder / "claims.csv", index=False)
+    terms = loss_terms(table, claims)
+    loss = terms["means"] + terms["spreads"] + terms["claims"] + terms["timing"]
+    return Evaluation(loss, terms, table, claims, five_person_spread(per_trial, seed))
 
 
-def calibrate(
-    settings: Settings, names: list[str], n: int = 10, seed: int = 1, max_evals: int = 80, log=None
-):
-    """Nelder-Mead over the parameters ``names``; returns (best values, loss, table, followed)."""
-    from scipy.optimize import minimize
+@dataclass(frozen=True)
+class CalibrationPlan:
+    """What a calibration is: base settings, searched parameters, participants, seed, search span."""
 
-    start = np.array([current_value(settings, k) for k in names])
-    scale = np.where(start != 0, np.abs(start), 1.0)
+    settings: Settings
+    params: tuple[str, ...] = CALIBRATED
+    participants: int = 100
+    seed: int = 1
+    span: float = 0.3
 
-    def objective(x):
-        values = dict(zip(names, x * scale, strict=True))
-        value = evaluate(with_values(settings, values), n, seed)[0]
-        if log is not None:
-            log(values, value)
-        return value
+    def __post_init__(self) -> None:
+        check_seed(self.seed)
+        if self.participants < 1:
+            raise ConfigError(f"--participants {self.participants} must be 1 or more")
+        if not 0 < self.span < 1:
+            raise ConfigError(f"--span {self.span} must be between 0 and 1 (a share of the current value)")
+        check_parameters(self.settings, list(self.params))
 
-    res = minimize(
-        objective,
-        np.ones_like(start),
-        method="Nelder-Mead",
-        options={"maxfev": max_evals, "xatol": 1e-3, "fatol": 1e-2},
+    def manifest(self) -> dict:
+        return {
+            "version": __version__,
+            "seed": self.seed,
+            "participants": self.participants,
+            "params": list(self.params),
+            "span": self.span,
+            "settings": self.settings.model_dump(mode="json"),
+        }
+
+
+def prepare(out: Path, plan: CalibrationPlan) -> None:
+    """Create ``out`` or check that it holds this same calibration (so it is resumed, not mixed up)."""
+    refuse_other(out, "calibration.json", plan.manifest(), "a calibration")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "calibration.json").write_text(json.dumps(plan.manifest(), indent=1))
+
+
+def open_study(out: Path, seed: int):
+    """The Optuna study stored in ``out/optuna.journal`` (created, or loaded to resume)."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = JournalStorage(JournalFileBackend(str(out / "optuna.journal")))
+    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=8)
+    return optuna.create_study(
+        study_name="coopsteer-scenario-A", storage=storage, sampler=sampler, load_if_exists=True
     )
-    best = dict(zip(names, res.x * scale, strict=True))
-    final, table, followed = evaluate(with_values(settings, best), n, seed)
-    return best, final, table, followed
+
+
+def calibrate(out: str | Path, plan: CalibrationPlan, budget: int, workers: int = 1, log=None):
+    """Add ``budget`` Optuna trials to the calibration in ``out``; return the study (resumable)."""
+    if budget < 1:
+        raise ConfigError(f"--budget {budget}: give 1 or more evaluations (or --score to score the settings)")
+    out = Path(out)
+    prepare(out, plan)
+    study = open_study(out, plan.seed)
+    space = search_space(plan.settings, list(plan.params), plan.span)
+    if not study.trials:  # the first candidate is the settings as given
+        study.enqueue_trial({k: current_value(plan.settings, k) for k in plan.params})
+
+    def objective(trial) -> float:
+        values = {k: trial.suggest_float(k, lo, hi) for k, (lo, hi) in space.items()}
+        folder = out / "candidates" / f"{trial.number:04d}"
+        result = evaluate(with_values(plan.settings, values), plan.participants, plan.seed, folder, workers)
+        for key, value in result.terms.items():
+            trial.set_user_attr(key, value)
+        if log is not None:
+            log(trial.number, values, result)
+        return result.loss
+
+    study.optimize(objective, n_trials=budget)
+    write_history(out, study, plan)
+    return study
+
+
+def comparison(result: Evaluation) -> pd.DataFrame:
+    """Scenario A cell by cell: paper, simulated, z of the mean, SD ratio and the five-person spread."""
+    both = paper_scenario_a().merge(result.table, on=["condition", "metric"], suffixes=("_paper", "_sim"))
+    both["z_mean"] = (both["mean_sim"] - both["mean_paper"]) / both["sd_paper"]
+    both["sd_ratio"] = both["sd_sim"] / both["sd_paper"]
+    both = both.merge(result.spread, on=["metric", "condition"])
+    cols = ["metric", "condition", "mean_paper", "sd_paper", "mean_sim", "sd_sim", "z_mean", "sd_ratio"]
+    return both[cols + ["mean_p5", "mean_p95", "sd_p5", "sd_p95"]]
+
+
+def best_toml(values: dict[str, float]) -> str:
+    """The fitted values as a settings file (``coopsteer study -c best.toml``)."""
+    tables: dict[str, list[str]] = {}
+    for name, value in values.items():
+        parts = name.split(".")
+        if parts[0] == "driver":
+            key = "mean" if len(parts) == 2 else parts[2]
+            tables.setdefault(f"driver.{parts[1]}", []).append(f"{key} = {value!r}")
+        else:
+            tables.setdefault(parts[0], []).append(f"{parts[1]} = {value!r}")
+    return "\n".join(f"[{t}]\n" + "\n".join(lines) + "\n" for t, lines in tables.items())
+
+
+def write_history(out: Path, study, plan: CalibrationPlan) -> pd.DataFrame:
+    """``history.csv`` (one row per evaluation), ``history.png`` and ``best.toml`` of the study."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    history = study.trials_dataframe()
+    history.to_csv(out / "history.csv", index=False)
+    done = history[history["state"] == "COMPLETE"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    axes[0].plot(done["number"], done["value"], "o", ms=4, label="candidate")
+    axes[0].plot(done["number"], done["value"].cummin(), "-", label="best so far")
+    axes[0].set_xlabel("evaluation")
+    axes[0].set_ylabel("loss")
+    axes[0].set_yscale("log")
+    axes[0].legend(fontsize=8)
+    for term in ("means", "spreads", "claims", "timing"):
+        column = f"user_attrs_{term}"
+        if column in done:
+            axes[1].plot(done["number"], done[column], ".", label=term)
+    axes[1].set_xlabel("evaluation")
+    axes[1].set_ylabel("loss term")
+    axes[1].legend(fontsize=8)
+    fig.suptitle(f"Scenario A calibration, {plan.participants} participants, seed {plan.seed}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / "history.png", dpi=90)
+    plt.close(fig)
+    if len(done):
+        (out / "best.toml").write_text(best_toml(study.best_trial.params))
+    return history

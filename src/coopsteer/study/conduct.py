@@ -74,6 +74,24 @@ def read_manifest(folder: Path) -> dict | None:
         raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
 
 
+def refuse_other(out: Path, name: str, manifest: dict, what: str) -> None:
+    """ConfigError if ``out`` is a file, or ``out/name`` holds another ``what`` than ``manifest``
+    (versions aside), so that a folder is resumed or rewritten only with what it already holds."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{out} is a file; give a folder for --out")
+    path = out / name
+    if not path.is_file():
+        return
+    try:
+        old = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
+    if {k: v for k, v in old.items() if k != "version"} != {
+        k: v for k, v in manifest.items() if k != "version"
+    }:
+        raise ConfigError(f"{out} holds {what} with other settings; use another --out folder")
+
+
 def prepare_folder(out: Path, plan: StudyPlan) -> dict:
     """Create ``out`` or check that it holds this same study; return the manifest."""
     out.mkdir(parents=True, exist_ok=True)

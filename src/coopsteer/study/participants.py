@@ -27,6 +27,7 @@ from scipy.stats import truncnorm  # noqa: E402
 from coopsteer import __version__  # noqa: E402
 from coopsteer.config import ConfigError, DriverPopulationConfig, Settings, check_seed  # noqa: E402
 from coopsteer.driver.population import PARAMETERS, sample  # noqa: E402
+from coopsteer.study.conduct import refuse_other  # noqa: E402
 
 POPULATION_FILES = ("participants.csv", "manifest.json", "marginals.png", "pairs.png")
 
@@ -97,24 +98,13 @@ def write_population(out: str | Path, settings: Settings, n: int, seed: int) -> 
     seed = check_seed(seed)
     if n < 1:
         raise ConfigError(f"--participants {n} must be 1 or more")
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"{out} is a file; give a folder for --out")
     manifest = {
         "version": __version__,
         "seed": seed,
         "n_participants": n,
         "driver": settings.driver.model_dump(mode="json"),
     }
-    old = out / "manifest.json"
-    if old.is_file():
-        try:
-            before = json.loads(old.read_text())
-        except json.JSONDecodeError:
-            raise ConfigError(f"{old} is not valid JSON; use another --out folder or remove it") from None
-        if {k: v for k, v in before.items() if k != "version"} != {
-            k: v for k, v in manifest.items() if k != "version"
-        }:
-            raise ConfigError(f"{out} holds another population or other files; use another --out folder")
+    refuse_other(out, "manifest.json", manifest, "another population")
     table = population_table(settings, n, seed)
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "participants.csv", index=False)

@@ -76,7 +76,7 @@ def test_bad_budget_and_another_calibration_in_the_folder_are_refused(tmp_path):
         cal.calibrate(tmp_path / "c", plan, budget=0)
     assert not (tmp_path / "c").exists()
     (tmp_path / "c").mkdir()
-    (tmp_path / "c" / "calibration.json").write_text('{"seed": 9}')
+    (tmp_path / "c" / "manifest.json").write_text('{"seed": 9}')
     with pytest.raises(ConfigError, match="other settings"):
         cal.calibrate(tmp_path / "c", plan, budget=1)
-    assert (tmp_path / "c" / "calibration.json").read_text() == '{"seed": 9}'
+    assert (tmp_path / "c" / "manifest.json").read_text() == '{"seed": 9}'

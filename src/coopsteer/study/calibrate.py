@@ -25,7 +25,6 @@ The method, documented in ``docs/calibration.md`` and run by ``coopsteer calibra
 
 from __future__ import annotations
 
-import json
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,9 +34,10 @@ import pandas as pd
 
 from coopsteer import __version__
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS
-from coopsteer.config import ConfigError, Settings, check_seed, settings_from_dict
+from coopsteer.config import ConfigError, Settings, check_seed
+from coopsteer.results import read_manifest, same_study, write_json_atomic
 from coopsteer.study.claims import CLAIMS, TIMING_TOLERANCE_S, evaluate_claims, five_person_draws, wide
-from coopsteer.study.conduct import StudyPlan, refuse_other, run_study
+from coopsteer.study.conduct import StudyPlan, run_study
 from coopsteer.study.lane_changes import lane_change_table
 from coopsteer.study.report import score_logs
 from coopsteer.study.table import paper_scenario_a, table2
@@ -89,18 +89,14 @@ def check_parameters(settings: Settings, names: list[str]) -> None:
 
 def with_values(settings: Settings, values: dict[str, float]) -> Settings:
     """Settings with calibration parameters replaced (driver means clipped into their bounds)."""
-    data = settings.model_dump()
+    clipped = {}
     for name, value in values.items():
         parts = name.split(".")
-        if parts[0] == "driver":
-            d = data["driver"][parts[1]]
-            if len(parts) == 3:
-                d[parts[2]] = float(value)
-            else:
-                d["mean"] = float(np.clip(value, d["low"], d["high"]))
-        else:
-            data[parts[0]][parts[1]] = float(value)
-    return settings_from_dict(data)
+        if parts[0] == "driver" and len(parts) == 2:
+            d = getattr(settings.driver, parts[1])
+            value = float(np.clip(value, d.low, d.high))
+        clipped[name] = float(value)
+    return settings.with_values(clipped)
 
 
 def search_space(settings: Settings, names: list[str], span: float) -> dict[str, tuple[float, float]]:
@@ -221,9 +217,11 @@ class CalibrationPlan:
 
 def prepare(out: Path, plan: CalibrationPlan) -> None:
     """Create ``out`` or check that it holds this same calibration (so it is resumed, not mixed up)."""
-    refuse_other(out, "calibration.json", plan.manifest(), "a calibration")
+    old = read_manifest(out)
+    if old is not None and not same_study(old, plan.manifest()):
+        raise ConfigError(f"{out} holds a calibration with other settings; use another --out folder")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "calibration.json").write_text(json.dumps(plan.manifest(), indent=1))
+    write_json_atomic(out / "manifest.json", plan.manifest())
 
 
 def open_study(out: Path, seed: int):

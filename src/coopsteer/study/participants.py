@@ -13,7 +13,6 @@ that seed uses) and writes into a folder
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -27,7 +26,7 @@ from scipy.stats import truncnorm  # noqa: E402
 from coopsteer import __version__  # noqa: E402
 from coopsteer.config import ConfigError, DriverPopulationConfig, Settings, check_seed  # noqa: E402
 from coopsteer.driver.population import PARAMETERS, sample  # noqa: E402
-from coopsteer.study.conduct import refuse_other  # noqa: E402
+from coopsteer.results import read_manifest, same_study, write_json_atomic  # noqa: E402
 
 POPULATION_FILES = ("participants.csv", "manifest.json", "marginals.png", "pairs.png")
 
@@ -104,11 +103,13 @@ def write_population(out: str | Path, settings: Settings, n: int, seed: int) -> 
         "n_participants": n,
         "driver": settings.driver.model_dump(mode="json"),
     }
-    refuse_other(out, "manifest.json", manifest, "another population")
+    old = read_manifest(out)
+    if old is not None and not same_study(old, manifest):
+        raise ConfigError(f"{out} holds another population or other files; use another --out folder")
     table = population_table(settings, n, seed)
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "participants.csv", index=False)
-    (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
+    write_json_atomic(out / "manifest.json", manifest)
     plot_marginals(table, settings.driver, out / "marginals.png")
     plot_pairs(table, settings.driver, out / "pairs.png")
     return table

@@ -241,6 +241,11 @@ class DriverPopulationConfig(Frozen):
     start_ttc_s: Distribution = _dist(7.0, 1.0, 3.0, 15.0)
     return_gap_m: Distribution = _dist(20.0, 5.0, 8.0, 40.0)
     ahead_clear_m: Distribution = _dist(60.0, 5.0, 30.0, 80.0)
+    offset_m: Distribution = _dist(0.0, 0.15, -0.6, 0.6)
+    boundary_tlc_s: Distribution = _dist(2.0, 0.5, 0.5, 5.0)
+    conflict_rad: Distribution = _dist(0.05, 0.015, 0.01, 0.2)
+    conflict_tau_s: Distribution = _dist(0.5, 0.1, 0.1, 2.0)
+    motor_noise_sdn: Distribution = _dist(0.3, 0.15, 0.0, 1.5)
     copula: Literal["gaussian", "independent"] = Field(
         "gaussian", description="joint draw of the parameters: Gaussian copula or independent"
     )

@@ -94,3 +94,24 @@ def test_overtaking_and_return_rules():
     assert may_return(25.0, math.inf, 20.0, 60.0)
     assert not may_return(15.0, math.inf, 20.0, 60.0)  # overtaken car still too close behind
     assert not may_return(25.0, 40.0, 20.0, 60.0)  # another one ahead in the travel lane
+
+
+def test_satisficing_band_closes_as_the_time_to_line_crossing_falls():
+    from coopsteer.driver.steering import boundary_tolerance
+
+    # lane centre 0, boundaries at +-1.5 m; 0.5 m from the left boundary
+    assert boundary_tolerance(0.3, 1.0, 0.0, 0.0, 1.5, 2.0) == 0.3  # not moving: no hurry
+    assert boundary_tolerance(0.3, 1.0, 0.1, 0.0, 1.5, 2.0) == 0.3  # TLC 5 s
+    assert boundary_tolerance(0.3, 1.0, 0.5, 0.0, 1.5, 2.0) == pytest.approx(0.15)  # TLC 1 s
+    assert boundary_tolerance(0.3, 1.0, -0.5, 0.0, 1.5, 2.0) == 0.3  # moving away: TLC 5 s
+    assert boundary_tolerance(0.3, 1.6, 0.5, 0.0, 1.5, 2.0) == 0.0  # already over it
+
+
+def test_arm_conflict_and_signal_dependent_noise():
+    from coopsteer.driver.neuromuscular import conflict_target, motor_noise
+
+    assert conflict_target(0.1, 0.1, 0.05) == 0.0
+    assert conflict_target(0.1, 0.075, 0.05) == pytest.approx(0.5)
+    assert conflict_target(0.0, 0.5, 0.05) == 1.0
+    assert motor_noise(0.2, 0.0, 0.3) == 0.2
+    assert motor_noise(0.2, -2.0, 0.5) == pytest.approx(0.4)  # grows with |tau|, either sign

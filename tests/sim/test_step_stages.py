@@ -58,7 +58,8 @@ def test_the_driver_starts_an_overtaking_when_the_gap_is_short():
     driver_decide(s, p, ctx.delay, ctx.noise)
     d = s["driver"]
     assert d["mode"] == Maneuver.CHANGE and d["lane"] == 1 and d["lane_changes"] == 1
-    assert d["lc_to"] == pytest.approx(-3.0)  # the overtaking lane lies to the right (keep left)
+    # the overtaking lane lies to the right (keep left); the driver aims at its preferred place in it
+    assert d["lc_to"] == pytest.approx(-3.0 + p["driver"]["offset_m"])
 
 
 def test_the_driver_keeps_the_lane_with_nothing_close_ahead():

@@ -43,6 +43,11 @@ PARAMS = (
     ("start_ttc_s", "f8", "s", "time to reach the vehicle ahead that starts an overtaking"),
     ("return_gap_m", "f8", "m", "free travel lane behind the CG needed to return"),
     ("ahead_clear_m", "f8", "m", "free travel lane ahead of the CG needed to return"),
+    ("offset_m", "f8", "m", "the driver's preferred lateral offset from the lane centre (+ left)"),
+    ("boundary_tlc_s", "f8", "s", "time to line crossing below which the satisficing band closes"),
+    ("conflict_rad", "f8", "rad", "wheel pushed this far off the intended angle: fully stiffened"),
+    ("conflict_factor", "f8", "-", "exp(-dt / T_conflict) of the conflict stiffening, at the step rate"),
+    ("noise_sdn_per_nm", "f8", "1/(N*m)", "growth of the motor noise with the muscle torque"),
 )
 #: The driver's state record ``s.driver``.
 STATE = (
@@ -64,6 +69,7 @@ STATE = (
     ("fb_int", "f8", "m", "integral of the lateral error"),
     ("theta_cmd", "f8", "rad", "commanded wheel angle"),
     ("theta_act", "f8", "rad", "commanded angle through the activation lag"),
+    ("conflict", "f8", "-", "conflict level 0-1: how far the wheel is pushed off, through its lag"),
     ("tau_msl", "f8", "N*m", "muscle torque decided now, acting over the next step"),
 )
 PARAMS_DTYPE = record_dtype(PARAMS)
@@ -118,4 +124,9 @@ def driver_params(
         start_ttc_s=pr.start_ttc_s,
         return_gap_m=pr.return_gap_m,
         ahead_clear_m=pr.ahead_clear_m,
+        offset_m=pr.offset_m,
+        boundary_tlc_s=pr.boundary_tlc_s,
+        conflict_rad=pr.conflict_rad,
+        conflict_factor=decay_factor(dt_s, pr.conflict_tau_s),
+        noise_sdn_per_nm=pr.motor_noise_sdn,
     )

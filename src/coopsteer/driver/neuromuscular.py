@@ -42,3 +42,20 @@ def muscle_torque(theta_act, theta, aligning_model, k_arm, noise):
 def arm_stiffness(k_arm, stiffening, maneuver_level):
     """Arm stiffness [N*m/rad]: k_arm, raised by ``stiffening`` in proportion to the manoeuvre level (0-1)."""
     return k_arm * (1.0 + (stiffening - 1.0) * maneuver_level)
+
+
+@jit
+def conflict_target(theta_act, theta, conflict_rad):
+    """How far a torque pushes the wheel off the intended angle, 0-1: |theta_act - theta| / conflict_rad.
+
+    Through a lag (``conflict_tau_s``, about 0.5 s) this is the arm that first yields to a
+    disagreeing torque and then stiffens against it (Abbink, Mulder & Boer 2011).
+    """
+    return min(1.0, abs(theta_act - theta) / conflict_rad)
+
+
+@jit
+def motor_noise(noise, deterministic_torque, sdn_per_nm):
+    """Signal-dependent motor noise [N*m]: the unit-torque noise grown by 1 + c |tau| (Harris &
+    Wolpert 1998; intra-driver variability of steering torque, TU Delft)."""
+    return noise * (1.0 + sdn_per_nm * abs(deterministic_torque))

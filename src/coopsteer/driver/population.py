@@ -46,6 +46,11 @@ class Participant:
     start_ttc_s: float
     return_gap_m: float
     ahead_clear_m: float
+    offset_m: float
+    boundary_tlc_s: float
+    conflict_rad: float
+    conflict_tau_s: float
+    motor_noise_sdn: float
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -59,6 +64,7 @@ class Participant:
             "k_arm_nm_per_rad",
             "sat_comp",
             "motor_noise_nm",
+            "motor_noise_sdn",
             "arm_inertia_kgm2",
             "arm_damping_nms_per_rad",
         )

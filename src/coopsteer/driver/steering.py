@@ -66,6 +66,21 @@ def compensatory_angle(e_prev, integral, p):
 
 
 @jit
+def boundary_tolerance(tolerance, y, ydot, center, half_width, boundary_tlc_s):
+    """Satisficing band [m] that closes near the lane boundary (Godthelp 1986): drivers correct
+    when the time to line crossing of the lane they keep falls, not at a fixed error.
+
+    ``tolerance * min(1, TLC / boundary_tlc_s)``, with TLC [s] the perceived time for the CG to
+    reach the boundary ``center +- half_width`` it moves towards (``inf`` when not moving).
+    """
+    if ydot == 0.0:
+        return tolerance
+    edge = center + half_width if ydot > 0.0 else center - half_width
+    tlc = max(0.0, (edge - y) / ydot)
+    return tolerance * min(1.0, tlc / boundary_tlc_s)
+
+
+@jit
 def integrate_error(integral, error, integral_s, dt, bound):
     """Integral of the lateral error [m]: integral + dt * error / T_i, clipped to +-bound (anti-windup)."""
     return min(max(integral + dt * error / integral_s, -bound), bound)

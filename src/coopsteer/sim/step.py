@@ -23,8 +23,15 @@ from coopsteer.assist.lane_change import intent_switch
 from coopsteer.assist.lkas import limit, lkas_torque, preview_error
 from coopsteer.assist.tlc import approaching_marker, tlc_switch
 from coopsteer.codes import Condition, HandSource, Maneuver
-from coopsteer.driver.neuromuscular import activation, arm_stiffness, muscle_torque
+from coopsteer.driver.neuromuscular import (
+    activation,
+    arm_stiffness,
+    conflict_target,
+    motor_noise,
+    muscle_torque,
+)
 from coopsteer.driver.steering import (
+    boundary_tolerance,
     compensatory_angle,
     feedforward_angle,
     integrate_error,
@@ -102,13 +109,14 @@ def perceive_traffic(s, p, traffic):
 
 
 @jit
-def start_lane_change(sd, pr, t, to_lane, y_seen, ydot_seen):
-    """Begin a minimum-jerk lane change of ``s.driver`` from the perceived state to ``to_lane``."""
+def start_lane_change(sd, pr, t, to_lane, y_seen, ydot_seen, offset_m):
+    """Begin a minimum-jerk lane change of ``s.driver`` from the perceived state to ``to_lane``
+    (to the driver's preferred place in it: the centre plus ``offset_m``)."""
     sd.mode = Maneuver.CHANGE
     sd.lc_t0 = t
     sd.lc_from = y_seen
     sd.lc_v0 = ydot_seen
-    sd.lc_to = lane_center(to_lane, pr.lane_width_m, pr.side)
+    sd.lc_to = lane_center(to_lane, pr.lane_width_m, pr.side) + offset_m
     sd.lane = to_lane
     sd.lane_changes += 1
 
@@ -131,9 +139,9 @@ def choose_lane(sd, pd, pr, st, t, y_seen, ydot_seen):
         if sd.lane + 1 < pr.n_lanes and wants_to_overtake(
             st.lane_gap, st.lane_closing, pd.start_gap_m, pd.start_ttc_s
         ):
-            start_lane_change(sd, pr, t, sd.lane + 1, y_seen, ydot_seen)
+            start_lane_change(sd, pr, t, sd.lane + 1, y_seen, ydot_seen, pd.offset_m)
         elif sd.lane > 0 and may_return(st.return_behind, st.return_ahead, pd.return_gap_m, pd.ahead_clear_m):
-            start_lane_change(sd, pr, t, sd.lane - 1, y_seen, ydot_seen)
+            start_lane_change(sd, pr, t, sd.lane - 1, y_seen, ydot_seen, pd.offset_m)
     elif t >= sd.lc_t0 + pd.lc_duration_s:
         sd.mode = Maneuver.KEEP
 
@@ -156,12 +164,17 @@ def driver_decide(s, p, delay, noise):
         )
         wander_share = blend(t - pd.delay_s, sd.lc_t0, pd.lc_duration_s)
     else:
-        sd.y_ref = lane_center(sd.lane, pr.lane_width_m, pr.side)
+        sd.y_ref = lane_center(sd.lane, pr.lane_width_m, pr.side) + pd.offset_m
         y_then, v_then, wander_share = sd.y_ref, 0.0, 1.0
     j = min(sd.tick, noise.shape[0] - 1)
     sd.wander_raw, sd.wander = smooth_wander(sd.wander_raw, sd.wander, pd.wander_a, pd.wander_b, noise[j, 0])
     sd.noise_held = ou_step(sd.noise_held, pd.noise_a, pd.noise_b, noise[j, 1])
     tolerance = pd.tolerance_m * (1.0 - sd.cocontraction)
+    if sd.mode == Maneuver.KEEP:
+        center = lane_center(sd.lane, pr.lane_width_m, pr.side)
+        tolerance = boundary_tolerance(
+            tolerance, y_seen, ydot_seen, center, 0.5 * pr.lane_width_m, pd.boundary_tlc_s
+        )
     y_aim = y_then + wander_share * sd.wander
     e_prev = satisficed(y_aim + v_then * pd.preview_s - (y_seen + ydot_seen * pd.preview_s), tolerance)
     sd.fb_int = integrate_error(
@@ -182,8 +195,12 @@ def hand_torque(s, p):
     sd.theta_act = activation(sd.theta_act, sd.theta_cmd, pd.act_factor)
     sd.noise_act = activation(sd.noise_act, sd.noise_held, pd.act_factor)
     sd.cocontraction = activation(sd.cocontraction, 1.0 if sd.mode == Maneuver.CHANGE else 0.0, pd.act_factor)
-    k_arm = arm_stiffness(pd.k_arm_nm_per_rad, pd.lc_stiffening, sd.cocontraction)
-    return muscle_torque(sd.theta_act, s.wheel.theta, pd.aligning_model_nm_per_rad, k_arm, sd.noise_act)
+    sd.conflict = activation(
+        sd.conflict, conflict_target(sd.theta_act, s.wheel.theta, pd.conflict_rad), pd.conflict_factor
+    )
+    k_arm = arm_stiffness(pd.k_arm_nm_per_rad, pd.lc_stiffening, max(sd.cocontraction, sd.conflict))
+    torque = muscle_torque(sd.theta_act, s.wheel.theta, pd.aligning_model_nm_per_rad, k_arm, 0.0)
+    return torque + motor_noise(sd.noise_act, torque, pd.noise_sdn_per_nm)
 
 
 @jit

@@ -18,7 +18,7 @@ _LAZY = {
     "load_config": "coopsteer.config",
     "estimate_status": "coopsteer.estimation.cooperative",
     "gain": "coopsteer.assist.gain",
-    "metrics": "coopsteer.analysis",
+    "metrics": "coopsteer.logs.score",
 }
 
 __all__ = ["Settings", "__version__", "estimate_status", "gain", "load_config", "metrics"]

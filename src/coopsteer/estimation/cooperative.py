@@ -41,6 +41,8 @@ STATE = (
 )
 PARAMS_DTYPE = record_dtype(PARAMS)
 STATE_DTYPE = record_dtype(STATE)
+# Table 1's codes as plain integers, so that the compiled classify returns an int64
+_I, _II, _III, _IV = (int(s) for s in Status)
 
 
 def estimator_params(es, dt_s: float) -> dict[str, float]:
@@ -70,8 +72,8 @@ def classify(w_c, w_das, gamma1_sq, gamma2_sq):
     driver_led = w_c >= -gamma1_sq
     das_agrees = w_das >= -gamma2_sq
     if driver_led:
-        return Status.I if das_agrees else Status.II
-    return Status.III if das_agrees else Status.IV
+        return _I if das_agrees else _II
+    return _III if das_agrees else _IV
 
 
 def window_length(window_s: float, dt_s: float) -> int:

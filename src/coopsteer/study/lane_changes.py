@@ -103,17 +103,25 @@ def trial_lane_changes(frame: pd.DataFrame, road: dict) -> list[dict]:
     return rows
 
 
-def lane_change_table(folder: str | Path, per_trial: pd.DataFrame) -> pd.DataFrame:
+def lane_change_table(
+    folder: str | Path, per_trial: pd.DataFrame, frames: dict | None = None, road: dict | None = None
+) -> pd.DataFrame:
     """One row per lane change of the trials in ``per_trial`` (its ``log`` column names each log).
 
     ``per_trial`` is the study's ``metrics.csv`` (or :func:`coopsteer.study.report.score_logs`);
-    its ``log`` paths are relative to ``folder``. Columns :data:`LANE_CHANGE_COLUMNS`.
+    its ``log`` paths are relative to ``folder``. A caller that has read the logs already passes
+    them as ``frames`` keyed by (scenario, participant, condition), with the study's ``road``
+    settings. Columns :data:`LANE_CHANGE_COLUMNS`.
     """
     folder = Path(folder)
     rows = []
     for trial in per_trial.itertuples(index=False):
-        frame, meta = read_parquet(folder / trial.log)
-        road = meta.get("settings", {}).get("road", {})
-        keys = {"scenario": trial.scenario, "participant": trial.participant, "condition": trial.condition}
-        rows += [keys | row for row in trial_lane_changes(frame, road)]
+        key = (trial.scenario, trial.participant, trial.condition)
+        if frames is not None and key in frames:
+            frame, trial_road = frames[key], road or {}
+        else:
+            frame, meta = read_parquet(folder / trial.log)
+            trial_road = meta.get("settings", {}).get("road", {})
+        keys = dict(zip(("scenario", "participant", "condition"), key, strict=True))
+        rows += [keys | row for row in trial_lane_changes(frame, trial_road)]
     return pd.DataFrame(rows, columns=LANE_CHANGE_COLUMNS)

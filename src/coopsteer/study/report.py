@@ -231,10 +231,14 @@ def build_outputs(folder: str | Path) -> Path:
         path = figdir / f"fig{no}_{metric}.png"
         bar_chart(table, metric, label, f"Fig. {no}: {label}, mean ± SD", path, paper)
         figures.append(path)
-    return write_report(folder, manifest, per_trial, table, stats, figures, findings(folder, per_trial))
+    road = manifest.get("settings", {}).get("road", {})
+    sections = findings(folder, per_trial, logs, road)
+    return write_report(folder, manifest, per_trial, table, stats, figures, sections)
 
 
-def findings(folder: Path, per_trial: pd.DataFrame) -> list[str]:
+def findings(
+    folder: Path, per_trial: pd.DataFrame, logs: dict | None = None, road: dict | None = None
+) -> list[str]:
     """Write the lane-change findings and return their report sections.
 
     Robustness (``robustness.csv``, ``followed_by_driver.csv``, the figure: for whom the assist
@@ -246,13 +250,17 @@ def findings(folder: Path, per_trial: pd.DataFrame) -> list[str]:
         The study folder.
     per_trial : pandas.DataFrame
         Every trial's metrics with its ``log`` column.
+    logs : dict, optional
+        The logs already read, keyed by (scenario, participant, condition); read again if absent.
+    road : dict, optional
+        The study's road settings, for ``logs``.
 
     Returns
     -------
     list of str
         HTML sections.
     """
-    events = lane_change_table(folder, per_trial)
+    events = lane_change_table(folder, per_trial, logs, road)
     followed, drivers, figure = write_robustness(folder, events)
     parts = ["<h2>Robustness: lane changes the assist followed</h2>", _table_html(followed), _img(figure)]
     parts += ["<h3>Per driver</h3>", _table_html(drivers)]

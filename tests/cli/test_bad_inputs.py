@@ -322,7 +322,7 @@ CASES = [
     (["metrics", "in/good.csv", "--time-unit", "h"], ("--time-unit",)),
     # calibrate
     (["calibrate", "--participants", "0"], ("--participants 0",)),
-    (["calibrate", "--evals", "-1"], ("--evals -1",)),
+    (["calibrate", "--budget", "0"], ("--budget",)),
     (["calibrate", "--param", "driver.nope"], ("driver.nope",)),
     (["calibrate", "--param", "nope.x"], ("nope.x",)),
     (["calibrate", "--config", "in/bad.toml"], ("not valid TOML",)),

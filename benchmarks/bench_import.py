@@ -109,8 +109,18 @@ def child(log: Path, mapping: Path | None, out: Path) -> None:
     imported = import_log(log, mapping)
     imported.save(out)
     elapsed = time.perf_counter() - start
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
-    print(json.dumps({"seconds": elapsed, "peak_rss_mb": peak_mb, "rows": len(imported.frame)}))
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = usage.ru_utime + usage.ru_stime
+    print(
+        json.dumps(
+            {
+                "seconds": elapsed,
+                "cpu_s": cpu,
+                "peak_rss_mb": usage.ru_maxrss / 1024,
+                "rows": len(imported.frame),
+            }
+        )
+    )
 
 
 def main() -> None:
@@ -118,6 +128,7 @@ def main() -> None:
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--rate", type=float, default=1000.0, help="sample rate [Hz]")
     ap.add_argument("--layout", choices=("rig", "coopsteer"), default="rig")
+    ap.add_argument("--log", type=Path, help="keep the generated log here (reused when it exists)")
     ap.add_argument("--child", nargs=3, metavar=("LOG", "MAP", "OUT"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -125,15 +136,17 @@ def main() -> None:
         return child(Path(log), Path(mapping) if mapping != "-" else None, Path(out))
     n = int(round(args.hours * 3600 * args.rate))
     with tempfile.TemporaryDirectory() as tmp:
-        log, mapping, out = Path(tmp) / "drive.mcap", Path(tmp) / "map.toml", Path(tmp) / "drive.parquet"
-        mapping.write_text(MAPPING)
-        t0 = time.perf_counter()
-        (write_rig_log if args.layout == "rig" else write_own_log)(log, n, args.rate)
-        size_mb = log.stat().st_size / 2**20
-        print(
-            f"wrote {n:,} samples ({args.layout} layout) in {time.perf_counter() - t0:.1f} s: "
-            f"{size_mb:.0f} MiB"
+        log, mapping, out = (
+            args.log or Path(tmp) / "drive.mcap",
+            Path(tmp) / "map.toml",
+            Path(tmp) / "drive.parquet",
         )
+        mapping.write_text(MAPPING)
+        if not log.exists():
+            t0 = time.perf_counter()
+            (write_rig_log if args.layout == "rig" else write_own_log)(log, n, args.rate)
+            print(f"wrote {n:,} samples ({args.layout} layout) in {time.perf_counter() - t0:.1f} s")
+        print(f"log: {log.stat().st_size / 2**20:.0f} MiB")
         cmd = [
             sys.executable,
             __file__,
@@ -145,7 +158,7 @@ def main() -> None:
         result = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     ok = result["seconds"] < 20 and result["peak_rss_mb"] < 1024
     print(
-        f"import: {result['rows']:,} rows in {result['seconds']:.1f} s, "
+        f"import: {result['rows']:,} rows in {result['seconds']:.1f} s wall ({result['cpu_s']:.1f} s CPU), "
         f"peak RSS {result['peak_rss_mb']:.0f} MiB "
         f"({result['seconds'] / n * 1e6:.2f} us per sample) -> {'within' if ok else 'OUTSIDE'} 20 s / 1 GB"
     )

@@ -155,14 +155,18 @@ def _segments(keep: np.ndarray) -> np.ndarray:
 
 
 def align(signals: dict[str, RawSignal], spec: AlignSpec, kinds: dict[str, str]) -> Aligned:
-    """Check every signal's stamps and resample all of them on one grid (module docstring)."""
+    """Check every signal's stamps and resample all of them on one grid (module docstring).
+
+    ``signals`` is emptied as the signals are resampled, so their memory is released.
+    """
     origin, rel = relative_stamps(signals)
     for name, sig in signals.items():
         check_order(sig, rel[name])
     t, start, dt, medians = _grid(rel, spec, signals)
     grid = start + t
     cols, drop, info = {}, np.zeros(t.size, dtype=bool), {}
-    for name, sig in signals.items():
+    for name in list(signals):
+        sig = signals.pop(name)  # released once resampled: a long log is held once, not twice
         limit = spec.max_gap_s or GAP_STEPS * medians[name]
         ts = rel[name]
         cols[name], step = resample(ts, sig.values, grid, dt, kinds[name] == "discrete")

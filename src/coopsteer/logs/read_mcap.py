@@ -97,6 +97,9 @@ def _append(batch: dict, msg: Message) -> None:
 def _read_chunks(f, summary, sinks: dict[str, TopicSink]) -> None:
     wanted = {cid for cid, c in summary.channels.items() if c.topic in sinks}
     decoders = _Decoders(summary.channels, summary.schemas)
+    counts = summary.statistics.channel_message_counts if summary.statistics else {}
+    for topic, sink in sinks.items():
+        sink.reserve(sum(counts.get(cid, 0) for cid in wanted if summary.channels[cid].topic == topic))
     for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
         if not any(index.message_index_offsets.get(cid) for cid in wanted) and index.message_index_offsets:
             continue

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import operator
-from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -112,6 +111,27 @@ def to_floats(values: list, where: str, word: str, start: int) -> np.ndarray:
         raise
 
 
+class Growing:
+    """An array appended to in batches, preallocated when its final size is known (no copies then)."""
+
+    def __init__(self, capacity: int = 0, dtype=float):
+        self.data = np.empty(capacity, dtype)
+        self.n = 0
+
+    def extend(self, values: np.ndarray) -> None:
+        end = self.n + values.size
+        if end > self.data.size or (values.dtype.kind == "f" and self.data.dtype.kind != "f"):
+            dtype = np.result_type(self.data.dtype, values.dtype) if self.n else values.dtype
+            grown = np.empty(max(end, 2 * self.data.size, 1024), dtype)
+            grown[: self.n] = self.data[: self.n]
+            self.data = grown
+        self.data[self.n : end] = values
+        self.n = end
+
+    def array(self) -> np.ndarray:
+        return self.data if self.n == self.data.size else self.data[: self.n].copy()
+
+
 class TopicSink:
     """Collects the mapped signals of one topic from batches of decoded messages."""
 
@@ -124,8 +144,12 @@ class TopicSink:
         self.stamp_get = getter(self.stamp_field) if self.stamp_field else None
         self.publish = src == "publish_time"
         self.scale = mapping.time.scale
-        self.values: dict[str, list[np.ndarray]] = defaultdict(list)
-        self.stamps: list[np.ndarray] = []
+        self.reserve(0)
+
+    def reserve(self, n: int) -> None:
+        """Preallocate for ``n`` messages (the count an MCAP summary gives); before the first batch."""
+        self.values = {name: Growing(n) for name in self.specs}
+        self.stamps = Growing(n, np.int64)
         self.count = 0
 
     def where(self, name: str) -> str:
@@ -169,31 +193,25 @@ class TopicSink:
             return
         for name, vals in self._columns(msgs).items():
             spec = self.specs[name]
-            self.values[name].append(
+            self.values[name].extend(
                 vals * spec.scale + spec.offset if spec.scale != 1 or spec.offset else vals
             )
         if self.stamp_get is None:
-            self.stamps.append(np.asarray(publish_times if self.publish else log_times, dtype=np.int64))
+            self.stamps.extend(np.asarray(publish_times if self.publish else log_times, dtype=np.int64))
         else:
             raw = self._pick(msgs, self.stamp_get, self.stamp_field, "time.source.field")
             keys = time_keys(raw[0])
             if keys is not None:
-                self.stamps.append(stamps_ns(raw, keys))
+                self.stamps.extend(stamps_ns(raw, keys))
             else:
                 where = f"topic {self.topic!r} time field {self.stamp_field!r}"
-                self.stamps.append(to_floats(raw, where, "message", self.count) * self.scale)
+                self.stamps.extend(to_floats(raw, where, "message", self.count) * self.scale)
         self.count += len(msgs)
 
     def signals(self) -> dict[str, RawSignal]:
-        """The collected signals (the batches are released as they are joined)."""
-        stamps = np.concatenate(self.stamps) if self.stamps else np.empty(0)
-        self.stamps = []
-        out = {}
-        for n in self.specs:
-            parts = self.values.pop(n, [])
-            out[n] = RawSignal(n, self.where(n), stamps, np.concatenate(parts) if parts else stamps)
-            del parts
-        return out
+        """The collected signals."""
+        stamps = self.stamps.array()
+        return {n: RawSignal(n, self.where(n), stamps, self.values[n].array()) for n in self.specs}
 
 
 def sinks_for(mapping: Mapping) -> dict[str, TopicSink]:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -123,6 +124,20 @@ def child(log: Path, mapping: Path | None, out: Path) -> None:
     )
 
 
+def library_floor(log: Path) -> None:
+    """Only iterate the file's messages with the ``mcap`` library (no decoding): the floor of any import."""
+    from mcap.reader import make_reader
+
+    start = time.perf_counter()
+    with open(log, "rb") as f:
+        count = sum(1 for _ in make_reader(f).iter_messages(log_time_order=False))
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    elapsed, cpu = time.perf_counter() - start, usage.ru_utime + usage.ru_stime
+    print(
+        json.dumps({"seconds": elapsed, "cpu_s": cpu, "peak_rss_mb": usage.ru_maxrss / 1024, "rows": count})
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hours", type=float, default=1.0)
@@ -130,7 +145,10 @@ def main() -> None:
     ap.add_argument("--layout", choices=("rig", "coopsteer"), default="rig")
     ap.add_argument("--log", type=Path, help="keep the generated log here (reused when it exists)")
     ap.add_argument("--child", nargs=3, metavar=("LOG", "MAP", "OUT"), help=argparse.SUPPRESS)
+    ap.add_argument("--floor", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.floor:
+        return library_floor(args.floor)
     if args.child:
         log, mapping, out = args.child
         return child(Path(log), Path(mapping) if mapping != "-" else None, Path(out))
@@ -156,11 +174,17 @@ def main() -> None:
             str(out),
         ]
         result = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+        cmd = [sys.executable, __file__, "--floor", str(log)]
+        floor = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     ok = result["seconds"] < 20 and result["peak_rss_mb"] < 1024
     print(
         f"import: {result['rows']:,} rows in {result['seconds']:.1f} s wall ({result['cpu_s']:.1f} s CPU), "
-        f"peak RSS {result['peak_rss_mb']:.0f} MiB "
-        f"({result['seconds'] / n * 1e6:.2f} us per sample) -> {'within' if ok else 'OUTSIDE'} 20 s / 1 GB"
+        f"peak RSS {result['peak_rss_mb']:.0f} MiB -> {'within' if ok else 'OUTSIDE'} 20 s / 1 GB"
+    )
+    print(
+        f"mcap library alone, iterating the {floor['rows']:,} messages undecoded: "
+        f"{floor['seconds']:.1f} s wall "
+        f"({floor['cpu_s']:.1f} s CPU); load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
     )
 
 

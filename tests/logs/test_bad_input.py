@@ -10,7 +10,7 @@ import coopsteer.logs
 from coopsteer.cli import app
 from coopsteer.logs import export_log
 
-from ..test_cli import assert_user_error
+from ..cli.test_commands import assert_user_error
 from .foreign import BAG_MAP, FOREIGN_MAP, foreign_mcap, ros_bag, stamp, write_json_mcap
 
 runner = CliRunner()

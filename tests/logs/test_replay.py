@@ -16,11 +16,11 @@ from .conftest import simulate
 def test_replay_on_a_1_khz_log_reproduces_the_closed_loop_decisions(condition):
     frame, _, settings = simulate(condition, log_every=1)
     got = replay(frame, condition, settings).frame
-    # the closed loop logs the state after the step, replay decides on the row: one sample apart
-    assert np.mean(got["y_d"] == frame["y_d"]) > 0.9995
-    assert np.mean(got["state"] == frame["state"]) > 0.999
-    assert np.abs(got["tau_das"] - frame["tau_das"]).max() < 0.02 * max(frame["tau_das"].abs().max(), 1.0)
-    assert np.median(np.abs(got["K"] - frame["K"])) == 0.0
+    # a log row is one instant, and replay decides on it as the closed loop did
+    np.testing.assert_array_equal(got["y_d"], frame["y_d"])
+    np.testing.assert_array_equal(got["state"], frame["state"])
+    np.testing.assert_allclose(got["K"], frame["K"], rtol=0, atol=1e-12)
+    assert np.abs(got["tau_das"] - frame["tau_das"]).max() <= 0.02 * max(frame["tau_das"].abs().max(), 1.0)
     np.testing.assert_array_equal(got["recorded_tau_das"], frame["tau_das"])
 
 

@@ -22,8 +22,10 @@ from coopsteer.model.road import lane_center, lane_of
 
 
 @jit
-def decide(cond, w_c, ydot, y, psi, n_window, thresholds, gains, lane_geom, out):
-    """Run the assist open loop over one segment; fills ``out`` (rows: state, w_das, K, lane, tau_das, tlc).
+def decide(cond, w_c, ydot, y, psi, n_window, thresholds, gains, lane_geom, out, states):
+    """Run the assist open loop over one segment; fills ``states`` (int8, Table 1) and ``out``.
+
+    ``out`` rows: w_das, K, target lane centre y_d, tau_das, tlc.
 
     ``w_c`` is the contact torque's pseudo-work [N*m^2/s] (Eq. 6, from the recorded torque),
     ``ydot`` [m/s], ``y`` [m], ``psi`` [rad]; ``n_window`` the samples of Delta T.
@@ -66,9 +68,9 @@ def decide(cond, w_c, ydot, y, psi, n_window, thresholds, gains, lane_geom, out)
         if cond != Condition.NONE:
             e_p = preview_error(lane_center(lane, width, side) - y[k], psi[k], preview_m)
             tau = limit(lkas_torque(tau, gain, e_p, lag_a), max_tau)
-        out[0, k] = state
-        out[1, k] = w_das
-        out[2, k] = gain
-        out[3, k] = lane_center(lane, width, side)
-        out[4, k] = tau
-        out[5, k] = tlc
+        states[k] = state
+        out[0, k] = w_das
+        out[1, k] = gain
+        out[2, k] = lane_center(lane, width, side)
+        out[3, k] = tau
+        out[4, k] = tlc

@@ -9,6 +9,7 @@ signal was aligned; a log written by coopsteer also brings back its own metadata
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +22,7 @@ from coopsteer import __version__
 from coopsteer.logs.align import align, derive_ydot
 from coopsteer.logs.mapping import Mapping, load_mapping, own_mapping
 from coopsteer.logs.readers import read_source
-from coopsteer.sim.log import COLUMNS, NAMES, LogError, read_log, write_table
+from coopsteer.sim.log import COLUMNS, NAMES, LogError, write_table
 
 
 @dataclass
@@ -58,7 +59,7 @@ def schema_frame(t: np.ndarray, columns: dict[str, np.ndarray], segment: np.ndar
     """A frame of every schema column; absent ones share one NaN array."""
     nan = np.full(t.size, np.nan)
     data: dict[str, np.ndarray] = {"t": t}
-    for name, dtype, _, _ in COLUMNS[1:]:
+    for name, dtype, *_ in COLUMNS[1:]:
         values = columns.get(name)
         if values is None:
             data[name] = nan
@@ -109,14 +110,26 @@ def import_log(path: str | Path, mapping: Mapping | str | Path | None = None) ->
 def read_any(path: str | Path, mapping: Mapping | str | Path | None = None) -> tuple[pd.DataFrame, dict]:
     """A log in our schema: our Parquet/CSV as it is, anything else (or any log with a mapping) imported.
 
-    A ``segment`` column (a split import) becomes ``trial``, so the metrics score each segment
-    on its own.
+    Parameters
+    ----------
+    path : str or Path
+        Our Parquet or CSV log, a coopsteer MCAP or ROS 2 bag, or a foreign log.
+    mapping : Mapping or path, optional
+        Where each signal is; needed for a foreign log.
+
+    Returns
+    -------
+    tuple
+        The frame and its metadata. A ``segment`` column (a log split at gaps) becomes ``trial``,
+        so the metrics score each segment on its own.
     """
+    from coopsteer.analysis.own_logs import read_own_log
+
     path = Path(path)
-    ours = path.suffix.lower() in (".parquet", ".csv") and not path.is_dir()
-    if mapping is None and ours:
-        frame, meta = read_log(path)
-    elif mapping is None and path.suffix.lower() not in (".mcap",) and not path.is_dir():
+    suffix = path.suffix.lower()
+    if mapping is None and suffix in (".parquet", ".csv") and not path.is_dir():
+        frame, meta = read_own_log(path)
+    elif mapping is None and suffix != ".mcap" and not path.is_dir():
         raise LogError(f"{path} is not a coopsteer log; give a mapping file with --map (docs/log-format.md)")
     else:
         imported = import_log(path, mapping)
@@ -124,3 +137,21 @@ def read_any(path: str | Path, mapping: Mapping | str | Path | None = None) -> t
     if "segment" in frame.columns and "trial" not in frame.columns:
         frame = frame.rename(columns={"segment": "trial"})
     return frame, meta
+
+
+def reader(mapping: Mapping | str | Path | None = None):
+    """A ``read(path) -> (frame, meta)`` through :func:`read_any`, for ``score_files``.
+
+    Parameters
+    ----------
+    mapping : Mapping or path, optional
+        The mapping of foreign logs (loaded once).
+
+    Returns
+    -------
+    callable
+        The reader.
+    """
+    if mapping is not None and not isinstance(mapping, Mapping):
+        mapping = load_mapping(mapping)
+    return functools.partial(read_any, mapping=mapping)

@@ -23,13 +23,12 @@ import numpy as np
 import pandas as pd
 
 from coopsteer import __version__
-from coopsteer.assist.gain import GAIN_FORMS
-from coopsteer.assist.lkas import lag_factor
+from coopsteer.assist import assist_params
 from coopsteer.codes import Condition
 from coopsteer.config import Settings
-from coopsteer.estimation.cooperative import estimate_status, window_length
+from coopsteer.estimation.cooperative import estimate_status, estimator_params
 from coopsteer.logs.decide import decide
-from coopsteer.model.road import side_sign
+from coopsteer.model.road import road_params
 from coopsteer.sim.log import LogError, write_parquet
 
 OPEN_LOOP_NOTE = (
@@ -74,21 +73,17 @@ def _column(frame: pd.DataFrame, name: str) -> np.ndarray:
 
 
 def _arguments(settings: Settings, dt: float):
-    est, asst, road = settings.estimator, settings.assist, settings.road
-    thresholds = np.array([est.gamma1_sq, est.gamma2_sq, asst.delta_sq, asst.tlc_threshold_s])
+    """The closed loop's own parameter values (``assist_params`` & co.) as :func:`decide` takes them."""
+    pa = assist_params(settings.assist, settings.vehicle.speed_mps, dt)
+    pe = estimator_params(settings.estimator, dt)
+    pr = road_params(settings.road)
+    thresholds = np.array([pe["gamma1_sq"], pe["gamma2_sq"], pa["delta_sq"], pa["tlc_threshold_s"]])
     gains = np.array(
-        [
-            asst.k0_nm_per_m,
-            asst.a,
-            asst.b,
-            float(GAIN_FORMS[asst.gain_form]),
-            lag_factor(dt, asst.lag_s),
-            settings.vehicle.speed_mps * asst.preview_time_s,
-            asst.max_torque_nm,
-        ]
+        [pa["k0_nm_per_m"], pa["a"], pa["b"], float(pa["literal"]), pa["lag_factor"], pa["preview_m"]]
+        + [pa["max_torque_nm"]]
     )
-    lanes = np.array([road.lane_width_m, side_sign(road.traffic_side), float(road.n_lanes)])
-    return thresholds, gains, lanes
+    lanes = np.array([pr["lane_width_m"], pr["side"], float(pr["n_lanes"])])
+    return int(pa["condition"]), int(pe["n_window"]), thresholds, gains, lanes
 
 
 def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> pd.DataFrame:
@@ -106,16 +101,16 @@ def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> p
     except ValueError as exc:
         raise LogError(f"replay: {exc}") from None
     dt = float((t[-1] - t[0]) / (t.size - 1))
-    out = np.empty((6, t.size))
-    decide(
-        int(cond), status.w_c, ydot, y, psi, window_length(est.window_s, dt), *_arguments(settings, dt), out
-    )
+    out = np.empty((5, t.size))
+    code, n_window, thresholds, gains, lanes = _arguments(settings.with_condition(cond.key), dt)
+    states = np.empty(t.size, dtype=np.int8)
+    decide(code, status.w_c, ydot, y, psi, n_window, thresholds, gains, lanes, out, states)
     frame = pd.DataFrame({"t": t, "y": y, "ydot": ydot, "psi": psi, "tau_c": tau_c})
     if "theta" in seg:
         frame["theta"] = seg["theta"].to_numpy(float)
-    frame["state"] = out[0].astype(np.int8)
-    frame["w_c"], frame["w_das"], frame["K"] = status.w_c, out[1], out[2]
-    frame["y_d"], frame["e"], frame["tau_das"], frame["tlc"] = out[3], out[3] - y, out[4], out[5]
+    frame["state"] = states
+    frame["w_c"], frame["w_das"], frame["K"] = status.w_c, out[0], out[1]
+    frame["y_d"], frame["e"], frame["tau_das"], frame["tlc"] = out[2], out[2] - y, out[3], out[4]
     for name in RECORDED:
         frame[f"recorded_{name}"] = seg[name].to_numpy(float) if name in seg else np.nan
     return frame

@@ -165,14 +165,19 @@ def metrics(
     map_: Annotated[Path | None, typer.Option("--map", help="mapping TOML for foreign logs")] = None,
 ):
     """Segment and score your own logs with the paper's metrics (one row per log)."""
-    from coopsteer.analysis.own_logs import score_files
+    from coopsteer.analysis.own_logs import read_own_log, score_files
     from coopsteer.results import check_file, write_text_atomic
+
+    def reader(path):  # our own logs as they are; anything else through coopsteer.logs (and --map)
+        if map_ is None and Path(path).suffix.lower() in (".parquet", ".csv"):
+            return read_own_log(path)
+        from coopsteer.logs import read_any
+
+        return read_any(path, map_)
 
     if out is not None:
         check_file(out, (".csv",))
-    from coopsteer.logs import reader
-
-    scored = score_files(logs, lane_width, traffic_side, resample, time_unit, keep_going, reader(map_))
+    scored = score_files(logs, lane_width, traffic_side, resample, time_unit, keep_going, reader)
     for line in scored.warnings:
         typer.echo(f"coopsteer: warning: {line}", err=True)
     if not scored.table.empty:
@@ -301,7 +306,7 @@ def population(
 
 
 def _register_logs() -> None:
-    """Add ``import``, ``export`` and ``replay`` (:mod:`coopsteer.logs.commands`)."""
+    """Add ``import``, ``export`` and ``replay`` (foreign logs in and out)."""
     from coopsteer.logs.commands import register
 
     register(app)
@@ -309,10 +314,11 @@ def _register_logs() -> None:
 
 def _register_realtime() -> None:
     """Add ``drive`` and ``wheel``; a broken import of the real-time layer is an error, not a lost command."""
-    from coopsteer.realtime.commands import drive, wheel_app
+    from coopsteer.realtime.commands import drive, session_app, wheel_app
 
     app.command()(reports_errors(drive))
     app.add_typer(wheel_app, name="wheel", help="force-feedback wheel tools")
+    app.add_typer(session_app, name="session", help="real sessions: tables and figures")
 
 
 _register_realtime()

@@ -16,11 +16,12 @@ from .conftest import simulate
 def test_replay_on_a_1_khz_log_reproduces_the_closed_loop_decisions(condition):
     frame, _, settings = simulate(condition, log_every=1)
     got = replay(frame, condition, settings).frame
-    # a log row is one instant, and replay decides on it as the closed loop did
+    # a log row is one instant: replay decides on each row what the closed loop decided there; the
+    # torque it commands at row k is the one the log shows acting over the next step, at row k + 1
     np.testing.assert_array_equal(got["y_d"], frame["y_d"])
     np.testing.assert_array_equal(got["state"], frame["state"])
     np.testing.assert_allclose(got["K"], frame["K"], rtol=0, atol=1e-12)
-    assert np.abs(got["tau_das"] - frame["tau_das"]).max() <= 0.02 * max(frame["tau_das"].abs().max(), 1.0)
+    np.testing.assert_allclose(got["tau_das"][:-1], frame["tau_das"][1:], rtol=0, atol=1e-12)
     np.testing.assert_array_equal(got["recorded_tau_das"], frame["tau_das"])
 
 

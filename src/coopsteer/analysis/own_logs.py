@@ -117,7 +117,7 @@ def score_file(
     traffic_side: str | None = None,
     resample_hz: float | None = None,
     time_unit: str = "s",
-    read=read_own_log,
+    reader=None,
 ) -> tuple[pd.DataFrame, list[str]]:
     """Score one log file: its metrics row (with a ``log`` column) and its sanity warnings.
 
@@ -133,8 +133,9 @@ def score_file(
         Resample to this rate [Hz] first.
     time_unit : {"s", "ms"}
         Unit of the log's ``t``.
-    read : callable
-        ``read(path) -> (frame, meta)``; :func:`read_own_log` by default.
+    reader : callable, optional
+        ``reader(path) -> (frame, meta)``; default :func:`read_own_log` (a foreign log: a reader
+        of ``coopsteer.logs`` with its mapping).
 
     Returns
     -------
@@ -144,15 +145,15 @@ def score_file(
         Sanity warnings, each starting with the file's name. An error names the file too.
     """
     try:
-        return _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit, read)
+        return _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit, reader or read_own_log)
     except UserError as exc:
         if str(path) in str(exc):
             raise
         raise type(exc)(f"{path}: {exc}") from None
 
 
-def _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit, read):
-    frame, meta = read(path)
+def _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit, reader):
+    frame, meta = reader(path)
     if "t" in frame.columns and time_unit != "s":
         frame = frame.assign(t=pd.to_numeric(frame["t"], errors="coerce") * TIME_UNITS[time_unit])
     if resample_hz is not None and "t" in frame.columns:
@@ -171,7 +172,7 @@ def score_files(
     resample_hz: float | None = None,
     time_unit: str = "s",
     keep_going: bool = False,
-    read=read_own_log,
+    reader=None,
 ) -> Scored:
     """Score each log with the paper's metrics (one row per log).
 
@@ -189,9 +190,8 @@ def score_files(
         Unit of the logs' ``t`` column.
     keep_going : bool
         Score the good files and list the bad ones in ``failures`` instead of stopping at the first.
-    read : callable
-        ``read(path) -> (frame, meta)`` for each file; :func:`read_own_log` by default
-        (:func:`coopsteer.logs.reader` reads foreign logs through a mapping).
+    reader : callable, optional
+        How to read each file, as for :func:`score_file`.
 
     Returns
     -------
@@ -203,7 +203,7 @@ def score_files(
     rows, result = [], Scored(pd.DataFrame())
     for path in paths:
         try:
-            row, notes = score_file(path, lane_width_m, traffic_side, resample_hz, time_unit, read)
+            row, notes = score_file(path, lane_width_m, traffic_side, resample_hz, time_unit, reader)
         except (UserError, FileNotFoundError) as exc:
             if not keep_going:
                 raise

@@ -15,7 +15,6 @@ _LAZY = {
     "ImportedLog": "coopsteer.logs.importer",
     "import_log": "coopsteer.logs.importer",
     "read_any": "coopsteer.logs.importer",
-    "reader": "coopsteer.logs.importer",
     "Mapping": "coopsteer.logs.mapping",
     "load_mapping": "coopsteer.logs.mapping",
     "export_log": "coopsteer.logs.writers",
@@ -32,3 +31,7 @@ def __getattr__(name: str):
     value = getattr(import_module(_LAZY[name]), name)
     globals()[name] = value
     return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -9,7 +9,6 @@ signal was aligned; a log written by coopsteer also brings back its own metadata
 
 from __future__ import annotations
 
-import functools
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -137,21 +136,3 @@ def read_any(path: str | Path, mapping: Mapping | str | Path | None = None) -> t
     if "segment" in frame.columns and "trial" not in frame.columns:
         frame = frame.rename(columns={"segment": "trial"})
     return frame, meta
-
-
-def reader(mapping: Mapping | str | Path | None = None):
-    """A ``read(path) -> (frame, meta)`` through :func:`read_any`, for ``score_files``.
-
-    Parameters
-    ----------
-    mapping : Mapping or path, optional
-        The mapping of foreign logs (loaded once).
-
-    Returns
-    -------
-    callable
-        The reader.
-    """
-    if mapping is not None and not isinstance(mapping, Mapping):
-        mapping = load_mapping(mapping)
-    return functools.partial(read_any, mapping=mapping)

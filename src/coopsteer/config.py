@@ -274,7 +274,20 @@ class DriverPopulationConfig(Frozen):
 
 
 def correlation_matrix(correlation: dict[str, dict[str, float]], names: list[str]) -> np.ndarray:
-    """Symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal."""
+    """Symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal.
+
+    Parameters
+    ----------
+    correlation : dict of str to dict of str to float
+        Correlation coefficients by pair of parameter names (either order).
+    names : list of str
+        The parameters, in the matrix's order; pairs naming others are ignored.
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``len(names)`` x ``len(names)`` correlation matrix.
+    """
     index = {n: i for i, n in enumerate(names)}
     c = np.eye(len(names))
     for a, row in correlation.items():

@@ -31,7 +31,18 @@ FIGURES = {  # figure number -> (metric, axis label)
 
 
 def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
-    """One metrics row per log in ``folder/logs``, and the logs keyed by (scenario, participant, cond)."""
+    """One metrics row per log in ``folder/logs``, and the logs keyed by (scenario, participant, cond).
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder.
+
+    Returns
+    -------
+    tuple
+        The per-trial metrics table and the logs by (scenario, participant, condition).
+    """
     rows, logs = [], {}
     for path in sorted((folder / "logs").glob("*.parquet")):
         frame, meta = read_parquet(path)
@@ -55,7 +66,20 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
 
 
 def first_crossing(frame: pd.DataFrame, road: dict) -> float | None:
-    """Time [s] of the CG's marker crossing in the trial's first lane change (the segmentation's)."""
+    """Time [s] of the CG's marker crossing in the trial's first lane change (the segmentation's).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One trial's log.
+    road : dict
+        The road settings (``lane_width_m``, ``traffic_side``).
+
+    Returns
+    -------
+    float or None
+        The crossing time [s], None without a lane change.
+    """
     seg = segment(
         frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
     )
@@ -63,7 +87,22 @@ def first_crossing(frame: pd.DataFrame, road: dict) -> float | None:
 
 
 def time_course_figures(logs: dict, figdir: Path, road: dict) -> list[Path]:
-    """Figs. 5 (Scenario A) and 6 (Scenario B): two participants, every condition."""
+    """Figs. 5 (Scenario A) and 6 (Scenario B): two participants, every condition.
+
+    Parameters
+    ----------
+    logs : dict
+        Logs by (scenario, participant, condition).
+    figdir : Path
+        Folder of the figures.
+    road : dict
+        The road settings (``lane_width_m``, ``traffic_side``).
+
+    Returns
+    -------
+    list of Path
+        The written figures.
+    """
     out = []
     for fig_no, scen in ((5, "A"), (6, "B")):
         people = sorted({k[1] for k in logs if k[0] == scen})[:2]
@@ -99,7 +138,30 @@ def write_report(
     figures: list[Path],
     sections: list[str] = (),
 ) -> Path:
-    """A self-contained HTML report: tables, figures inline, settings and version."""
+    """A self-contained HTML report: tables, figures inline, settings and version.
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder the report is written to.
+    manifest : dict
+        The study's manifest (settings, seed, version).
+    per_trial : pandas.DataFrame
+        One metrics row per trial.
+    table : pandas.DataFrame
+        Table 2 (:func:`coopsteer.study.table.table2`).
+    stats : pandas.DataFrame
+        The repeated-measures statistics.
+    figures : list of Path
+        Figures to show inline.
+    sections : list of str
+        Further HTML sections (:func:`findings`).
+
+    Returns
+    -------
+    Path
+        The written ``report.html``.
+    """
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>coopsteer study report</title>",
         "<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
@@ -136,7 +198,18 @@ def write_report(
 
 
 def build_outputs(folder: str | Path) -> Path:
-    """Score every log in ``folder`` and write all outputs; returns the report's path."""
+    """Score every log in ``folder`` and write all outputs; returns the report's path.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A study folder (``manifest.json`` and ``logs/``).
+
+    Returns
+    -------
+    Path
+        The written ``report.html``.
+    """
     folder = Path(folder)
     manifest_path = folder / "manifest.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
@@ -161,7 +234,20 @@ def build_outputs(folder: str | Path) -> Path:
 
 
 def findings(folder: Path, per_trial: pd.DataFrame) -> list[str]:
-    """Report sections on the lane changes: robustness (who the assist follows) and the paper's claims."""
+    """Report sections on the lane changes: robustness (who the assist follows) and the paper's claims.
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder.
+    per_trial : pandas.DataFrame
+        One metrics row per trial (:func:`score_logs`).
+
+    Returns
+    -------
+    list of str
+        HTML fragments of the sections.
+    """
     events = lane_change_table(folder, per_trial)
     followed, drivers, figure = write_robustness(folder, events)
     parts = ["<h2>Robustness: lane changes the assist followed</h2>", _table_html(followed), _img(figure)]

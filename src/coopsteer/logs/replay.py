@@ -23,11 +23,12 @@ import numpy as np
 import pandas as pd
 
 from coopsteer import __version__
-from coopsteer.assist import assist_params
+from coopsteer.assist.gain import GAIN_FORMS
 from coopsteer.codes import Condition
 from coopsteer.config import Settings
 from coopsteer.estimation.cooperative import estimate_status, estimator_params
 from coopsteer.logs.decide import decide
+from coopsteer.model.lag import decay_factor
 from coopsteer.model.road import road_params
 from coopsteer.sim.log import LogError, write_parquet
 
@@ -36,6 +37,8 @@ OPEN_LOOP_NOTE = (
     "the driver did not feel these torques and the vehicle did not move by them"
 )
 REQUIRED = ("t", "y", "ydot", "tau_c")
+#: The conditions replay knows (the paper's three).
+REPLAYED = (Condition.NONE, Condition.GAIN_TUNED, Condition.TLC)
 #: Recorded columns kept beside the replayed ones, as ``recorded_<name>``.
 RECORDED = ("state", "K", "y_d", "tau_das")
 
@@ -73,17 +76,24 @@ def _column(frame: pd.DataFrame, name: str) -> np.ndarray:
 
 
 def _arguments(settings: Settings, dt: float):
-    """The closed loop's own parameter values (``assist_params`` & co.) as :func:`decide` takes them."""
-    pa = assist_params(settings.assist, settings.vehicle.speed_mps, dt)
+    """The settings' values as :func:`decide` takes them (the closed loop's estimator and road records)."""
+    asst = settings.assist
     pe = estimator_params(settings.estimator, dt)
     pr = road_params(settings.road)
-    thresholds = np.array([pe["gamma1_sq"], pe["gamma2_sq"], pa["delta_sq"], pa["tlc_threshold_s"]])
+    thresholds = np.array([pe["gamma1_sq"], pe["gamma2_sq"], asst.gain_tuned.delta_sq, asst.tlc.threshold_s])
     gains = np.array(
-        [pa["k0_nm_per_m"], pa["a"], pa["b"], float(pa["literal"]), pa["lag_factor"], pa["preview_m"]]
-        + [pa["max_torque_nm"]]
+        [
+            asst.k0_nm_per_m,
+            asst.gain_tuned.a,
+            asst.gain_tuned.b,
+            float(GAIN_FORMS[asst.gain_tuned.gain_form]),
+            decay_factor(dt, asst.lag_s),
+            settings.vehicle.speed_mps * asst.preview_time_s,
+            asst.max_torque_nm,
+        ]
     )
     lanes = np.array([pr["lane_width_m"], pr["side"], float(pr["n_lanes"])])
-    return int(pa["condition"]), int(pe["n_window"]), thresholds, gains, lanes
+    return int(pe["n_window"]), thresholds, gains, lanes
 
 
 def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> pd.DataFrame:
@@ -102,9 +112,9 @@ def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> p
         raise LogError(f"replay: {exc}") from None
     dt = float((t[-1] - t[0]) / (t.size - 1))
     out = np.empty((5, t.size))
-    code, n_window, thresholds, gains, lanes = _arguments(settings.with_condition(cond.key), dt)
+    n_window, thresholds, gains, lanes = _arguments(settings, dt)
     states = np.empty(t.size, dtype=np.int8)
-    decide(code, status.w_c, ydot, y, psi, n_window, thresholds, gains, lanes, out, states)
+    decide(int(cond), status.w_c, ydot, y, psi, n_window, thresholds, gains, lanes, out, states)
     frame = pd.DataFrame({"t": t, "y": y, "ydot": ydot, "psi": psi, "tau_c": tau_c})
     if "theta" in seg:
         frame["theta"] = seg["theta"].to_numpy(float)
@@ -124,10 +134,10 @@ def replay(frame: pd.DataFrame, condition: str, settings: Settings | None = None
     recorded_y_d, recorded_tau_das`` (NaN where the log has none).
     """
     settings = settings or Settings()
-    try:
-        cond = Condition.from_key(condition)
-    except ValueError as exc:
-        raise LogError(f"--condition: {exc}") from None
+    cond = next((c for c in REPLAYED if c.key == condition), None)
+    if cond is None:
+        names = ", ".join(c.key for c in REPLAYED)
+        raise LogError(f"--condition {condition!r} cannot be replayed; use one of {names}")
     if len(frame) < 2:
         raise LogError(f"the log has {len(frame)} row(s); replay needs at least 2")
     key = next((c for c in ("segment", "trial") if c in frame.columns), None)

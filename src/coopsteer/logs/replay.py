@@ -26,10 +26,10 @@ from coopsteer import __version__
 from coopsteer.assist.gain import GAIN_FORMS
 from coopsteer.codes import Condition
 from coopsteer.config import Settings
-from coopsteer.estimation.cooperative import estimate_status, window_length
+from coopsteer.estimation.cooperative import estimate_status, estimator_params
 from coopsteer.logs.decide import decide
 from coopsteer.model.lag import decay_factor
-from coopsteer.model.road import side_sign
+from coopsteer.model.road import road_params
 from coopsteer.sim.log import LogError, write_parquet
 
 OPEN_LOOP_NOTE = (
@@ -37,6 +37,8 @@ OPEN_LOOP_NOTE = (
     "the driver did not feel these torques and the vehicle did not move by them"
 )
 REQUIRED = ("t", "y", "ydot", "tau_c")
+#: The conditions replay knows (the paper's three).
+REPLAYED = (Condition.NONE, Condition.GAIN_TUNED, Condition.TLC)
 #: Recorded columns kept beside the replayed ones, as ``recorded_<name>``.
 RECORDED = ("state", "K", "y_d", "tau_das")
 
@@ -74,8 +76,11 @@ def _column(frame: pd.DataFrame, name: str) -> np.ndarray:
 
 
 def _arguments(settings: Settings, dt: float):
-    est, asst, road = settings.estimator, settings.assist, settings.road
-    thresholds = np.array([est.gamma1_sq, est.gamma2_sq, asst.gain_tuned.delta_sq, asst.tlc.threshold_s])
+    """The settings' values as :func:`decide` takes them (the closed loop's estimator and road records)."""
+    asst = settings.assist
+    pe = estimator_params(settings.estimator, dt)
+    pr = road_params(settings.road)
+    thresholds = np.array([pe["gamma1_sq"], pe["gamma2_sq"], asst.gain_tuned.delta_sq, asst.tlc.threshold_s])
     gains = np.array(
         [
             asst.k0_nm_per_m,
@@ -87,8 +92,8 @@ def _arguments(settings: Settings, dt: float):
             asst.max_torque_nm,
         ]
     )
-    lanes = np.array([road.lane_width_m, side_sign(road.traffic_side), float(road.n_lanes)])
-    return thresholds, gains, lanes
+    lanes = np.array([pr["lane_width_m"], pr["side"], float(pr["n_lanes"])])
+    return int(pe["n_window"]), thresholds, gains, lanes
 
 
 def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> pd.DataFrame:
@@ -106,16 +111,16 @@ def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> p
     except ValueError as exc:
         raise LogError(f"replay: {exc}") from None
     dt = float((t[-1] - t[0]) / (t.size - 1))
-    out = np.empty((6, t.size))
-    decide(
-        int(cond), status.w_c, ydot, y, psi, window_length(est.window_s, dt), *_arguments(settings, dt), out
-    )
+    out = np.empty((5, t.size))
+    n_window, thresholds, gains, lanes = _arguments(settings, dt)
+    states = np.empty(t.size, dtype=np.int8)
+    decide(int(cond), status.w_c, ydot, y, psi, n_window, thresholds, gains, lanes, out, states)
     frame = pd.DataFrame({"t": t, "y": y, "ydot": ydot, "psi": psi, "tau_c": tau_c})
     if "theta" in seg:
         frame["theta"] = seg["theta"].to_numpy(float)
-    frame["state"] = out[0].astype(np.int8)
-    frame["w_c"], frame["w_das"], frame["K"] = status.w_c, out[1], out[2]
-    frame["y_d"], frame["e"], frame["tau_das"], frame["tlc"] = out[3], out[3] - y, out[4], out[5]
+    frame["state"] = states
+    frame["w_c"], frame["w_das"], frame["K"] = status.w_c, out[0], out[1]
+    frame["y_d"], frame["e"], frame["tau_das"], frame["tlc"] = out[2], out[2] - y, out[3], out[4]
     for name in RECORDED:
         frame[f"recorded_{name}"] = seg[name].to_numpy(float) if name in seg else np.nan
     return frame
@@ -129,10 +134,10 @@ def replay(frame: pd.DataFrame, condition: str, settings: Settings | None = None
     recorded_y_d, recorded_tau_das`` (NaN where the log has none).
     """
     settings = settings or Settings()
-    try:
-        cond = Condition.from_key(condition)
-    except ValueError as exc:
-        raise LogError(f"--condition: {exc}") from None
+    cond = next((c for c in REPLAYED if c.key == condition), None)
+    if cond is None:
+        names = ", ".join(c.key for c in REPLAYED)
+        raise LogError(f"--condition {condition!r} cannot be replayed; use one of {names}")
     if len(frame) < 2:
         raise LogError(f"the log has {len(frame)} row(s); replay needs at least 2")
     key = next((c for c in ("segment", "trial") if c in frame.columns), None)

@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from coopsteer.logs.readers import META_RECORD
+from coopsteer.results import write_json_atomic
 from coopsteer.sim.log import COLUMNS, LogError
 
 WHEEL_TOPIC = "/coopsteer/steering_wheel"
@@ -126,8 +127,7 @@ def write_csv(frame: pd.DataFrame, meta: dict, path: str | Path) -> Path:
     path = Path(path)
     with replacing(path) as tmp:
         frame.to_csv(tmp, index=False)
-    with replacing(path.with_suffix(".json")) as tmp:
-        tmp.write_text(json.dumps(meta, indent=1, default=str))
+    write_json_atomic(path.with_suffix(".json"), meta)
     return path
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from coopsteer.config import ConfigError, Settings, settings_from_dict
 from coopsteer.sim.log import read_parquet
-from coopsteer.study import conduct
+from coopsteer.study import runner
 from coopsteer.study.conduct import StudyPlan, run_study
 from coopsteer.study.design import condition_order, design
 from coopsteer.study.report import build_outputs
@@ -80,22 +80,23 @@ def test_same_settings_and_seed_give_an_identical_table(study_dir, tmp_path):
 
 def test_a_killed_study_resumes_without_redoing_finished_trials(tmp_path, monkeypatch):
     out = tmp_path / "s"
-    real = conduct.run_spec
+    real = runner.run_job
     calls = []
 
-    def dies_on_third(plan, spec, participants, folder):
-        calls.append(spec.log_name)
+    def dies_on_third(job):
+        calls.append(job.log_path)
         if len(calls) == 3:
             raise KeyboardInterrupt
-        return real(plan, spec, participants, folder)
+        return real(job)
 
-    monkeypatch.setattr(conduct, "run_spec", dies_on_third)
+    monkeypatch.setattr(runner, "run_job", dies_on_third)
     with pytest.raises(KeyboardInterrupt):
         run_study(out, PLAN, progress=False)
     done = sorted(p.name for p in (out / "logs").iterdir())
     assert len(done) == 2 and all(n.endswith(".parquet") for n in done)  # no half-written file
     stamps = {n: (out / "logs" / n).stat().st_mtime_ns for n in done}
-    monkeypatch.setattr(conduct, "run_spec", real)
+    assert len(pd.read_parquet(out / "metrics.parquet")) == 2  # the finished trials' rows were kept
+    monkeypatch.setattr(runner, "run_job", real)
     summary = run_study(out, PLAN, progress=False)
     assert summary == {"trials": 6, "simulated": 4, "skipped": 2}
     assert {n: (out / "logs" / n).stat().st_mtime_ns for n in done} == stamps
@@ -137,4 +138,4 @@ def test_a_folder_with_an_unreadable_manifest_is_refused_and_left_as_it_is(tmp_p
     with pytest.raises(ConfigError, match="manifest.json is not valid JSON"):
         run_study(tmp_path, StudyPlan(Settings(), ("A",), 1, 1), progress=False)
     assert (tmp_path / "manifest.json").read_text() == "{not json"
-    assert not any((tmp_path / "logs").iterdir())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["manifest.json"]

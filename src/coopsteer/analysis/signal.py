@@ -10,8 +10,17 @@ The two reversal counts are
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import signal as _sig
+
+
+@lru_cache(maxsize=64)
+def butter_sos(order: int, cutoff_hz: float, fs_hz: float) -> np.ndarray:
+    """The second-order sections of a Butterworth low-pass (``scipy.signal.butter``), designed once
+    per (order, cut-off [Hz], sample rate [Hz]): every trial of a study reuses it. Callers get a copy."""
+    return _sig.butter(order, cutoff_hz, btype="low", fs=fs_hz, output="sos")
 
 
 def lowpass(x: np.ndarray, fs_hz: float, cutoff_hz: float, order: int = 2) -> np.ndarray:
@@ -39,7 +48,7 @@ def lowpass(x: np.ndarray, fs_hz: float, cutoff_hz: float, order: int = 2) -> np
     x = np.asarray(x, dtype=float)
     if x.size < 2 or cutoff_hz >= 0.5 * fs_hz:
         return x.copy()
-    sos = _sig.butter(order, cutoff_hz, btype="low", fs=fs_hz, output="sos")
+    sos = butter_sos(int(order), float(cutoff_hz), float(fs_hz)).copy()
     padlen = min(x.size - 1, max(3 * (2 * len(sos) + 1), int(np.ceil(3.0 * fs_hz / cutoff_hz))))
     return _sig.sosfiltfilt(sos, x, padlen=padlen)
 

@@ -1,29 +1,51 @@
 """Running the virtual user study: every trial of the design, resumable and reproducible.
 
-A study folder holds ``manifest.json`` (settings, seed, participants, version), one log per
-trial in ``logs/`` (written atomically, so an interrupted trial leaves nothing behind), and
-the outputs of :func:`coopsteer.study.report.build_outputs`. Started again with the same
-settings, a study skips the trials whose logs are already there; with other settings it
-refuses, so nothing written is mixed up or lost.
+A study folder holds ``manifest.json`` (settings, seed, participants, version),
+``metrics.parquet`` (one row of metrics per finished trial, scored from the trial's arrays in
+memory and rewritten atomically as trials finish, so an interrupted study loses at most the
+last second of work), the logs the ``logs`` policy keeps in ``logs/`` (each written
+atomically), and the outputs of :func:`coopsteer.study.report.build_outputs`. Started again
+with the same settings, a study skips the trials whose rows are already there (and whose log,
+where the policy keeps one, exists); with other settings it refuses, so nothing written is
+mixed up or lost. :func:`extend_plan` grows a finished study by more participants.
+
+The trials run on :mod:`coopsteer.study.runner` (this process, local worker processes or a
+dask.distributed cluster); the rows are the same in every case.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+import os
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
+import pandas as pd
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from coopsteer import __version__
-from coopsteer.config import ConfigError, Settings, check_seed
+from coopsteer.config import ConfigError, Settings, check_seed, settings_from_dict
 from coopsteer.driver.population import Participant, sample
-from coopsteer.scenario.traffic import load_scenario
-from coopsteer.sim.log import read_parquet
-from coopsteer.sim.run import Trial, run_trial
+from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.study.design import TrialSpec, design
+from coopsteer.study.runner import Runner, TrialJob
 
 MANIFEST = "manifest.json"
+METRICS = "metrics.parquet"
+
+#: What ``logs`` keeps: every trial's log, those of the participants in Figs. 5-6, or none.
+LOG_POLICIES = ("all", "first", "none")
+
+#: Participants per scenario whose trials Figs. 5-6 show (the first ones of the population).
+SHOWN_PARTICIPANTS = 2
+
+#: Studies up to this many trials keep every log by default; larger ones keep the ``first``.
+ALL_LOGS_UP_TO = 60
+
+#: Seconds between two rewrites of ``metrics.parquet`` while trials finish.
+SAVE_EVERY_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -45,8 +67,16 @@ class StudyPlan:
         for name in self.scenarios:
             load_scenario(name)
 
+    @cached_property
+    def _people(self) -> tuple[Participant, ...]:
+        return tuple(sample(self.n_participants, self.seed, self.settings.driver))
+
     def participants(self) -> list[Participant]:
-        return sample(self.n_participants, self.seed, self.settings.driver)
+        return list(self._people)
+
+    def specs(self) -> list[TrialSpec]:
+        """Every trial of the design, in driving order."""
+        return design(self.scenarios, [p.id for p in self._people], self.seed)
 
     def manifest(self) -> dict:
         return {
@@ -55,12 +85,17 @@ class StudyPlan:
             "scenarios": list(self.scenarios),
             "n_participants": self.n_participants,
             "settings": self.settings.model_dump(mode="json"),
-            "participants": [p.as_dict() for p in self.participants()],
+            "participants": [p.as_dict() for p in self._people],
         }
 
 
+def default_logs(n_trials: int) -> str:
+    """The ``logs`` policy when none is given: ``all`` up to :data:`ALL_LOGS_UP_TO` trials, else ``first``."""
+    return "all" if n_trials <= ALL_LOGS_UP_TO else "first"
+
+
 def _comparable(manifest: dict) -> dict:
-    return {k: v for k, v in manifest.items() if k not in ("version", "design", "status")}
+    return {k: v for k, v in manifest.items() if k not in ("version", "design", "status", "logs")}
 
 
 def read_manifest(folder: Path) -> dict | None:
@@ -74,92 +109,200 @@ def read_manifest(folder: Path) -> dict | None:
         raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
 
 
-def prepare_folder(out: Path, plan: StudyPlan) -> dict:
-    """Create ``out`` or check that it holds this same study; return the manifest."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "logs").mkdir(exist_ok=True)
-    manifest = plan.manifest()
+def check_folder(out: Path, plan: StudyPlan, extending: bool = False) -> dict | None:
+    """Refuse ``out`` unless it is new or holds this study (or, ``extending``, its first participants).
+
+    Writes nothing. Returns the old manifest, or None for a new folder.
+    """
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a folder; give a folder for the study")
     old = read_manifest(out)
-    if old is not None:
-        if _comparable(old) != _comparable(manifest):
-            raise ConfigError(
-                f"{out} holds a study with other settings, seed or participants; "
-                "use another --out folder (or remove it) to run this one"
-            )
-    return manifest
+    if old is None:
+        if extending:
+            raise ConfigError(f"{out} holds no study to extend; run `coopsteer study --out {out}` first")
+        return None
+    new = _comparable(plan.manifest())
+    if extending:
+        new["participants"] = new["participants"][: len(old.get("participants", []))]
+        new["n_participants"] = old.get("n_participants")
+    if _comparable(old) != new:
+        raise ConfigError(
+            f"{out} holds a study with other settings, seed or participants; "
+            "use another --out folder (or remove it) to run this one"
+        )
+    return old
 
 
-def _done(path: Path) -> bool:
-    if not path.exists():
-        return False
+def prepare_folder(out: Path, plan: StudyPlan, extending: bool = False) -> dict:
+    """Check ``out`` (:func:`check_folder`), create it with its ``logs/``; return the new manifest."""
+    check_folder(out, plan, extending)
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    return plan.manifest()
+
+
+def extend_plan(out: str | Path, more: int) -> StudyPlan:
+    """The plan of the study in ``out`` with ``more`` participants added (the first ones unchanged)."""
+    out = Path(out)
+    if more < 1:
+        raise ConfigError(f"--add-participants {more} must be 1 or more")
+    old = read_manifest(out)
+    if old is None:
+        raise ConfigError(f"{out} holds no study to extend; run `coopsteer study --out {out}` first")
     try:
-        read_parquet(path)
-    except Exception:  # noqa: BLE001 - an unreadable log is simply redone
-        return False
-    return True
+        settings = settings_from_dict(old["settings"])
+        return StudyPlan(settings, tuple(old["scenarios"]), int(old["n_participants"]) + more, old["seed"])
+    except (KeyError, TypeError) as exc:
+        raise ConfigError(f"{out / MANIFEST} lacks {exc}; it is not a study manifest") from None
 
 
-def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], out: Path) -> Path:
-    """Simulate one trial of the design and write its log atomically."""
-    scenario = load_scenario(spec.scenario)
-    trial = Trial(
-        plan.settings.with_condition(spec.condition),
-        participants[spec.participant_index],
-        scenario,
-        plan.seed,
-    )
-    result = run_trial(trial)
-    result.meta.update(position=spec.position)
-    return result.save(out / "logs" / spec.log_name)
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=1, default=str))
+    os.replace(tmp, path)
+
+
+def trial_key(scenario: str, participant: str, condition: str) -> str:
+    """The key of one trial's row, which also orders the rows (as the log file names sort)."""
+    return f"{scenario}-{participant}-{condition}"
+
+
+@dataclass
+class MetricsStore:
+    """The rows of ``metrics.parquet``, rewritten atomically at most every :data:`SAVE_EVERY_S`."""
+
+    path: Path
+    rows: dict[str, dict] = field(default_factory=dict)
+    saved_at: float = 0.0
+    unsaved: bool = False
+
+    @classmethod
+    def load(cls, folder: Path) -> MetricsStore:
+        """The rows already in ``folder`` (none if its ``metrics.parquet`` is missing or unreadable)."""
+        store = cls(folder / METRICS)
+        try:
+            frame = pd.read_parquet(store.path)
+        except (OSError, ValueError):
+            return store
+        for row in frame.to_dict("records"):
+            store.rows[trial_key(row["scenario"], row["participant"], row["condition"])] = row
+        return store
+
+    def add(self, row: dict) -> None:
+        self.rows[trial_key(row["scenario"], row["participant"], row["condition"])] = row
+        self.unsaved = True
+        if time.monotonic() - self.saved_at >= SAVE_EVERY_S:
+            self.save()
+
+    def frame(self) -> pd.DataFrame:
+        """The rows in key order (the order of the log file names)."""
+        return pd.DataFrame([self.rows[k] for k in sorted(self.rows)])
+
+    def save(self) -> None:
+        """Write the rows to a temporary file beside ``metrics.parquet``, then rename it."""
+        if not self.rows:
+            return
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        self.frame().to_parquet(tmp, index=False)
+        os.replace(tmp, self.path)
+        self.saved_at, self.unsaved = time.monotonic(), False
+
+
+@dataclass(frozen=True)
+class _Design:
+    """The plan's trials with what a job needs: loaded scenarios and settings per condition."""
+
+    plan: StudyPlan
+    out: Path
+    logs: str
+
+    @cached_property
+    def scenarios(self) -> dict[str, Scenario]:
+        return {name: load_scenario(name) for name in self.plan.scenarios}
+
+    @cached_property
+    def settings(self) -> dict[str, Settings]:
+        conditions = {s.condition for s in self.plan.specs()}
+        return {c: self.plan.settings.with_condition(c) for c in sorted(conditions)}
+
+    def key(self, spec: TrialSpec) -> str:
+        return trial_key(self.scenarios[spec.scenario].name, spec.participant, spec.condition)
+
+    def keeps_log(self, spec: TrialSpec) -> bool:
+        return self.logs == "all" or (self.logs == "first" and spec.participant_index < SHOWN_PARTICIPANTS)
+
+    def done(self, spec: TrialSpec, store: MetricsStore) -> bool:
+        row = store.rows.get(self.key(spec))
+        if row is None:
+            return False
+        return not self.keeps_log(spec) or (self.out / "logs" / spec.log_name).exists()
+
+    def job(self, spec: TrialSpec) -> TrialJob:
+        scenario = self.scenarios[spec.scenario]
+        labels = {
+            "scenario": scenario.name,
+            "participant": spec.participant,
+            "condition": spec.condition,
+            "position": spec.position,
+        }
+        log = str(self.out / "logs" / spec.log_name) if self.keeps_log(spec) else None
+        people = self.plan.participants()
+        return TrialJob(
+            self.settings[spec.condition],
+            people[spec.participant_index],
+            scenario,
+            self.plan.seed,
+            labels,
+            log,
+        )
 
 
 def run_study(
-    out: str | Path, plan: StudyPlan, progress: bool = True, workers: int = 1, scheduler: str | None = None
+    out: str | Path,
+    plan: StudyPlan,
+    progress: bool = True,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    logs: str | None = None,
+    chunk: int | None = None,
+    extending: bool = False,
 ) -> dict:
-    """Run every trial not yet in ``out``; write the manifest; return a summary.
+    """Run every trial not yet in ``out``; write the manifest and ``metrics.parquet``; return a summary.
 
-    ``workers > 1`` runs trials in that many local processes, and ``scheduler`` (an address
-    such as ``tcp://host:8786``) on an existing dask.distributed cluster; either way each
-    trial writes its own log atomically, so the result is the same as a serial run.
+    ``workers``, ``scheduler`` and ``chunk`` choose where the trials run
+    (:func:`coopsteer.study.runner.run_trials`); ``logs`` is one of :data:`LOG_POLICIES`
+    (default :func:`default_logs`). ``extending`` accepts a folder holding the first
+    participants of this plan (see :func:`extend_plan`). The folder is checked and the runner
+    started (or its scheduler reached) before anything is written.
     """
     out = Path(out)
-    manifest = prepare_folder(out, plan)
-    participants = plan.participants()
-    specs = design(plan.scenarios, [p.id for p in participants], plan.seed)
-    manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
-    (out / MANIFEST).write_text(json.dumps(manifest, indent=1))
-    todo = [s for s in specs if not _done(out / "logs" / s.log_name)]
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    with Progress(*columns, disable=not progress, transient=True) as bar:
-        task = bar.add_task("simulating trials", total=len(specs), completed=len(specs) - len(todo))
-        if workers > 1 or scheduler:
-            _run_distributed(plan, todo, participants, out, workers, scheduler, lambda: bar.advance(task))
-        else:
-            for spec in todo:
-                bar.update(task, description=f"{spec.scenario} {spec.participant} {spec.condition}")
-                run_spec(plan, spec, participants, out)
-                bar.advance(task)
+    specs = plan.specs()
+    logs = logs or default_logs(len(specs))
+    if logs not in LOG_POLICIES:
+        raise ConfigError(f"--logs {logs!r} is not a policy; use one of {', '.join(LOG_POLICIES)}")
+    check_folder(out, plan, extending)
+    cells = _Design(plan, out, logs)
+    store = MetricsStore.load(out)
+    todo = [s for s in specs if not cells.done(s, store)]
+    with Runner(len(todo), workers, scheduler) as runner:
+        manifest = prepare_folder(out, plan, extending)
+        manifest["logs"] = logs
+        manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
+        _write_json(out / MANIFEST, manifest)
+        try:
+            _simulate(runner, cells, todo, store, len(specs), progress, chunk)
+        finally:
+            if store.unsaved:
+                store.save()
     return {"trials": len(specs), "simulated": len(todo), "skipped": len(specs) - len(todo)}
 
 
-def _run_distributed(plan, todo, participants, out, workers, scheduler, advance) -> None:
-    """Submit the trials to a dask.distributed cluster (local processes unless ``scheduler``)."""
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    if scheduler:
-        client = Client(scheduler)
-        cluster = None
-    else:
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
-        )
-        client = Client(cluster)
-    try:
-        futures = [client.submit(run_spec, plan, spec, participants, out, pure=False) for spec in todo]
-        for future in as_completed(futures):
-            future.result()
-            advance()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+def _simulate(runner, cells: _Design, todo, store: MetricsStore, total: int, progress: bool, chunk) -> None:
+    """Run ``todo`` on ``runner`` and stream each row into ``store``, with a progress bar and ETA."""
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    jobs = [cells.job(spec) for spec in todo]
+    with Progress(*columns, disable=not progress, transient=True) as bar:
+        task = bar.add_task("simulating trials", total=total, completed=total - len(todo))
+        for i, row in runner.map(jobs, chunk):
+            spec = todo[i]
+            store.add({**row, "log": f"logs/{spec.log_name}" if jobs[i].log_path else ""})
+            bar.update(task, advance=1, description=f"{spec.scenario} {spec.participant} {spec.condition}")

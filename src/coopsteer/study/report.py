@@ -51,6 +51,25 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     return pd.concat(rows, ignore_index=True), logs
 
 
+def study_rows(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
+    """The per-trial rows and the logs the figures show.
+
+    A virtual study's rows are its ``metrics.parquet`` (scored in memory while it ran); only the
+    logs of the first participants per scenario, where kept, are read for Figs. 5-6. A folder
+    without it (a session of real drives) is scored from its logs (:func:`score_logs`).
+    """
+    path = folder / "metrics.parquet"
+    if not path.exists():
+        return score_logs(folder)
+    per_trial = pd.read_parquet(path)
+    logs = {}
+    for scen, group in per_trial.groupby("scenario", sort=True):
+        shown = sorted(group.loc[group["log"] != "", "participant"].unique())[:2]
+        for row in group[group["participant"].isin(shown)].itertuples():
+            logs[(scen, row.participant, row.condition)] = read_parquet(folder / row.log)[0]
+    return per_trial, logs
+
+
 def first_crossing(frame: pd.DataFrame, road: dict) -> float | None:
     """Time [s] of the CG's marker crossing in the trial's first lane change (the segmentation's)."""
     seg = segment(
@@ -135,7 +154,7 @@ def build_outputs(folder: str | Path) -> Path:
     folder = Path(folder)
     manifest_path = folder / "manifest.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
-    per_trial, logs = score_logs(folder)
+    per_trial, logs = study_rows(folder)
     per_trial.to_csv(folder / "metrics.csv", index=False)
     extra = [m for m in METRIC_UNITS if m not in PAPER_METRICS and m in per_trial.columns]
     metric_list = list(PAPER_METRICS) + extra

@@ -1,0 +1,287 @@
+"""One parallel runner for every command that simulates many trials.
+
+The study, sweep, calibration, sensitivity analysis and power analysis all describe their
+trials as :class:`TrialJob` records and hand them to :func:`run_trials`, which simulates and
+scores each one and yields one small row of metrics per trial — never the log itself, so the
+memory a run needs does not grow with the number of trials.
+
+Where the trials run:
+
+* in this process, when there are few (at most :data:`IN_PROCESS_UP_TO`) or ``workers=1``;
+* on a dask.distributed ``LocalCluster`` of ``workers`` processes (one per core by default,
+  never more than the cores available);
+* on an existing cluster when ``scheduler`` gives its address (``tcp://host:8786``), with as
+  many workers as the cluster has.
+
+Trials travel in chunks (:func:`default_chunk`) so that the cost of a task — scheduling,
+pickling the settings — stays a small share of its simulation time; each worker simulates
+its chunk one trial at a time and drops each log as soon as it is scored (or written). Each
+trial's result depends only on its job (settings, participant, scenario, seed), so the rows
+are the same whatever the number of workers or the chunk size; only the order in which they
+arrive changes, which is why every row comes with its job's index.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Iterator, Sequence
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass, field
+
+from coopsteer.analysis import metrics
+from coopsteer.config import Settings
+from coopsteer.driver.population import Participant
+from coopsteer.errors import UserError
+from coopsteer.scenario.traffic import Scenario
+from coopsteer.sim.run import Trial, TrialResult, run_trial
+
+#: Up to this many trials run in this process unless ``workers`` asks for more.
+IN_PROCESS_UP_TO = 48
+
+#: Largest chunk of trials in one task (a Scenario B trial simulates in about 0.05-0.1 s).
+MAX_CHUNK = 32
+
+#: Seconds to wait for an existing scheduler before giving up.
+CONNECT_TIMEOUT_S = 5
+
+
+class RunnerError(UserError):
+    """The runner cannot start: a bad worker count, chunk size or an unreachable scheduler."""
+
+
+@dataclass(frozen=True)
+class TrialJob:
+    """One trial to simulate and score.
+
+    ``labels`` (e.g. scenario, participant, condition, position) open the trial's row and are
+    added to its log's metadata; ``log_path``, when given, is where the log is written
+    (atomically, by the process that simulated it — on a cluster, a path all workers see).
+    """
+
+    settings: Settings
+    participant: Participant
+    scenario: Scenario
+    seed: int
+    labels: dict = field(default_factory=dict)
+    log_path: str | None = None
+
+
+def trial_row(job: TrialJob, result: TrialResult) -> dict:
+    """The row of one trial: its labels, every metric (from the in-memory log) and its outcome."""
+    road = job.settings.road
+    scores = metrics(result.to_pandas(), lane_width_m=road.lane_width_m, traffic_side=road.traffic_side)
+    return {
+        **job.labels,
+        **scores.to_dict("records")[0],
+        "completed": result.meta["completed"],
+        "collision_samples": result.meta["collisions"],
+    }
+
+
+def run_job(job: TrialJob) -> dict:
+    """Simulate one job, write its log if asked, and return its row (see :func:`trial_row`)."""
+    result = run_trial(Trial(job.settings, job.participant, job.scenario, job.seed))
+    result.meta.update(job.labels)
+    if job.log_path is not None:
+        result.save(job.log_path)
+    return trial_row(job, result)
+
+
+def run_chunk(jobs: Sequence[TrialJob]) -> list[dict]:
+    """The rows of a chunk of jobs, simulated one after the other (one log in memory at a time)."""
+    return [run_job(job) for job in jobs]
+
+
+def cores() -> int:
+    """The number of cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def resolve_workers(n_trials: int, workers: int | None, scheduler: str | None) -> int:
+    """Local worker processes to start: 0 with a scheduler, 1 means in this process.
+
+    ``None`` gives one per core above :data:`IN_PROCESS_UP_TO` trials, else 1; a request for
+    more workers than cores is capped at the cores (with a warning), since the trials are
+    compute-bound and more processes only add memory and start-up time.
+    """
+    if scheduler is not None:
+        return 0
+    if workers is None:
+        return cores() if n_trials > IN_PROCESS_UP_TO else 1
+    if workers < 1:
+        raise RunnerError(f"--workers {workers} must be 1 or more")
+    if workers > cores():
+        warnings.warn(
+            f"--workers {workers} is more than the {cores()} cores here; using {cores()} "
+            "(give --scheduler to run on a cluster)",
+            stacklevel=2,
+        )
+        return cores()
+    return workers
+
+
+def default_chunk(n_trials: int, n_workers: int) -> int:
+    """Trials per task: about four tasks per worker, at most :data:`MAX_CHUNK` trials each.
+
+    With Scenario A/B trials of 0.02-0.1 s each, a chunk of 32 is 1-3 s of simulation against
+    a few milliseconds of task overhead; smaller studies get smaller chunks so that every
+    worker has work and the progress bar moves.
+    """
+    return max(1, min(MAX_CHUNK, math.ceil(n_trials / (4 * max(n_workers, 1)))))
+
+
+class Runner:
+    """Where trials run: this process, a LocalCluster, or an existing cluster (a context manager).
+
+    Entering starts the cluster or connects to the scheduler, so an unreachable address is
+    reported (as :class:`RunnerError`, within :data:`CONNECT_TIMEOUT_S`) before anything is
+    written; leaving closes it and removes the workers' scratch folder.
+    """
+
+    def __init__(self, n_trials: int, workers: int | None = None, scheduler: str | None = None):
+        self.n_workers = resolve_workers(n_trials, workers, scheduler)
+        self.scheduler = scheduler
+        self.client = None
+        self._stack = ExitStack()
+
+    @property
+    def in_process(self) -> bool:
+        return self.scheduler is None and self.n_workers == 1
+
+    def __enter__(self) -> Runner:
+        if not self.in_process:
+            try:
+                self.client = self._stack.enter_context(_client(self.n_workers, self.scheduler))
+            except BaseException:
+                self._stack.close()
+                raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stack.close()
+
+    def workers_now(self) -> int:
+        """Workers available now: 1 in process, else the cluster's count (at least 1)."""
+        if self.client is None:
+            return 1
+        return max(1, len(self.client.scheduler_info().get("workers", {})))
+
+    def map(self, jobs: Sequence[TrialJob], chunk: int | None = None) -> Iterator[tuple[int, dict]]:
+        """Yield ``(index in jobs, row)`` for every job, in the order the trials finish."""
+        if chunk is not None and chunk < 1:
+            raise RunnerError(f"chunk = {chunk}; give 1 or more trials per task")
+        if self.client is None:
+            for i, job in enumerate(jobs):
+                yield i, run_job(job)
+            return
+        yield from _map_distributed(self.client, jobs, chunk or default_chunk(len(jobs), self.workers_now()))
+
+
+def _client(n_workers: int, scheduler: str | None):
+    """A dask client on a LocalCluster whose scratch space is a temporary folder, or on ``scheduler``."""
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    @contextmanager
+    def local():
+        with tempfile.TemporaryDirectory(prefix="coopsteer-dask-") as scratch:
+            with dask.config.set({"temporary-directory": scratch}):
+                cluster = LocalCluster(
+                    n_workers=n_workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                    local_directory=scratch,
+                )
+                with cluster, Client(cluster) as client:
+                    yield client
+
+    @contextmanager
+    def remote():
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, ValueError, TypeError) as exc:
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise RunnerError(
+                f"cannot reach the dask scheduler at {scheduler!r} ({reason}); start one "
+                "(`dask scheduler`) and give its address, or leave out --scheduler"
+            ) from None
+        with client:
+            yield client
+
+    return remote() if scheduler is not None else local()
+
+
+def _map_distributed(client, jobs: Sequence[TrialJob], chunk: int) -> Iterator[tuple[int, dict]]:
+    """Submit the chunks a few at a time (so memory stays flat) and yield rows as chunks finish."""
+    from dask.distributed import as_completed
+
+    starts = iter(range(0, len(jobs), chunk))
+    in_flight = 2 * max(1, len(client.scheduler_info().get("workers", {}))) + 2
+    pending = as_completed()
+    first = {}
+
+    def submit() -> bool:
+        start = next(starts, None)
+        if start is None:
+            return False
+        future = client.submit(run_chunk, list(jobs[start : start + chunk]), pure=False)
+        first[future.key] = start
+        pending.add(future)
+        return True
+
+    for _ in range(in_flight):
+        if not submit():
+            break
+    for future in pending:
+        start = first.pop(future.key)
+        rows = future.result()
+        future.release()
+        submit()
+        yield from enumerate(rows, start)
+
+
+def run_trials(
+    jobs: Sequence[TrialJob],
+    workers: int | None = None,
+    scheduler: str | None = None,
+    chunk: int | None = None,
+) -> Iterator[tuple[int, dict]]:
+    """Simulate and score ``jobs``; yield ``(index, row)`` as trials finish (see :class:`Runner`).
+
+    Parameters
+    ----------
+    jobs : sequence of TrialJob
+        The trials; a job with ``log_path`` also writes its log there.
+    workers : int, optional
+        Local worker processes; None: one per core above :data:`IN_PROCESS_UP_TO` trials,
+        else this process. Capped at the cores available.
+    scheduler : str, optional
+        Address of a running dask.distributed scheduler; its workers run the trials.
+    chunk : int, optional
+        Trials per task; None: :func:`default_chunk`.
+
+    Yields
+    ------
+    tuple of (int, dict)
+        The job's index in ``jobs`` and its row (:func:`trial_row`); sort by the index for the
+        order of ``jobs``. The rows do not depend on ``workers``, ``scheduler`` or ``chunk``.
+    """
+    with Runner(len(jobs), workers, scheduler) as runner:
+        yield from runner.map(jobs, chunk)
+
+
+def run_all(jobs: Sequence[TrialJob], **options) -> list[dict]:
+    """The rows of every job in the order of ``jobs`` (:func:`run_trials` collected)."""
+    rows: list[dict | None] = [None] * len(jobs)
+    for i, row in run_trials(jobs, **options):
+        rows[i] = row
+    return rows

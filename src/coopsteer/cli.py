@@ -72,34 +72,86 @@ def run(
 @app.command()
 @reports_errors
 def study(
+    ctx: typer.Context,
     out: Annotated[Path, typer.Option(help="study folder to write (resumed if it holds this study)")] = Path(
         "results"
     ),
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
-    workers: Annotated[int, typer.Option(help="local worker processes (dask.distributed)")] = 1,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            help="local worker processes (default: one per core above 48 trials, capped at the cores)"
+        ),
+    ] = None,
     scheduler: Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")] = None,
+    logs: Annotated[
+        str | None,
+        typer.Option(help="logs to keep: all, first (Figs. 5-6 only) or none; default all up to 60 trials"),
+    ] = None,
+    yes: Annotated[bool, typer.Option("--yes", help="run a large study without asking")] = False,
+    add_participants: Annotated[
+        int | None, typer.Option(help="extend the study in --out by this many participants")
+    ] = None,
     config: ConfigOpt = None,
 ):
     """Run the virtual user study and write its folder: logs, metrics, Table 2, figures, report."""
-    from coopsteer.study.conduct import StudyPlan, run_study
+    from coopsteer.study.conduct import StudyPlan, extend_plan, run_study
     from coopsteer.study.report import build_outputs
 
-    if participants < 1:
-        raise UserError(f"--participants {participants} must be 1 or more")
-    if workers < 1:
-        raise UserError(f"--workers {workers} must be 1 or more")
-    names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
-    if not names:
-        raise UserError("--scenarios is empty; give e.g. A,B")
-    plan = StudyPlan(settings_from(config), names, participants, seed)
-    summary = run_study(out, plan, workers=workers, scheduler=scheduler)
+    if add_participants is not None:
+        given = [n for n in ("participants", "seed", "scenarios", "config") if _given(ctx, n)]
+        if given:
+            raise UserError(
+                f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
+            )
+        plan = extend_plan(out, add_participants)
+    else:
+        if participants < 1:
+            raise UserError(f"--participants {participants} must be 1 or more")
+        names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
+        if not names:
+            raise UserError("--scenarios is empty; give e.g. A,B")
+        plan = StudyPlan(settings_from(config), names, participants, seed)
+    workers = _confirm_cost(plan, logs, workers, scheduler, yes)
+    summary = run_study(
+        out, plan, workers=workers, scheduler=scheduler, logs=logs, extending=add_participants is not None
+    )
     report = build_outputs(out)
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
         f"done). Report: {report.resolve()}"
     )
+
+
+def _given(ctx: typer.Context, name: str) -> bool:
+    """Whether option ``name`` was given (on the command line or in the environment), not defaulted."""
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name != "DEFAULT"
+
+
+def _confirm_cost(plan, logs, workers, scheduler, yes) -> int | None:
+    """Bound the work: cap the workers at the cores, print the estimate, ask above the threshold."""
+    import warnings
+
+    from coopsteer.study.conduct import estimate
+    from coopsteer.study.runner import IN_PROCESS_UP_TO, resolve_workers
+
+    n_trials = plan.n_participants * 3 * len(plan.scenarios)
+    with warnings.catch_warnings(record=True) as notes:
+        warnings.simplefilter("always")
+        n_workers = resolve_workers(n_trials, workers, scheduler)
+    for note in notes:
+        typer.echo(f"coopsteer: {note.message}", err=True)
+    cost = estimate(plan, logs, max(1, n_workers))
+    if cost.large and not yes and not sys.stdin.isatty():
+        raise UserError(f"this study is large ({cost}); add --yes to run it, or use fewer --participants")
+    if n_trials > IN_PROCESS_UP_TO:
+        typer.echo(f"{cost} on {scheduler or f'{n_workers} worker(s)'}", err=True)
+    if cost.large and not yes and not typer.confirm("run it?", err=True):
+        raise typer.Exit(1)
+    return None if scheduler else n_workers
 
 
 @app.command()

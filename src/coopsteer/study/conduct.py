@@ -26,7 +26,7 @@ import pandas as pd
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from coopsteer import __version__
-from coopsteer.config import ConfigError, Settings, check_seed, settings_from_dict
+from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed, settings_from_dict
 from coopsteer.driver.population import Participant, sample
 from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.study.design import TrialSpec, design
@@ -92,6 +92,14 @@ class StudyPlan:
 def default_logs(n_trials: int) -> str:
     """The ``logs`` policy when none is given: ``all`` up to :data:`ALL_LOGS_UP_TO` trials, else ``first``."""
     return "all" if n_trials <= ALL_LOGS_UP_TO else "first"
+
+
+def check_logs(logs: str | None, n_trials: int) -> str:
+    """The ``logs`` policy to use (``None``: :func:`default_logs`); ConfigError if it is none of them."""
+    logs = logs or default_logs(n_trials)
+    if logs not in LOG_POLICIES:
+        raise ConfigError(f"--logs {logs!r} is not a policy; use one of {', '.join(LOG_POLICIES)}")
+    return logs
 
 
 def _comparable(manifest: dict) -> dict:
@@ -270,16 +278,15 @@ def run_study(
 
     ``workers``, ``scheduler`` and ``chunk`` choose where the trials run
     (:func:`coopsteer.study.runner.run_trials`); ``logs`` is one of :data:`LOG_POLICIES`
-    (default :func:`default_logs`). ``extending`` accepts a folder holding the first
-    participants of this plan (see :func:`extend_plan`). The folder is checked and the runner
-    started (or its scheduler reached) before anything is written.
+    (default: the policy the folder's study ran with, else :func:`default_logs`).
+    ``extending`` accepts a folder holding the first participants of this plan (see
+    :func:`extend_plan`). The folder is checked and the runner started (or its scheduler
+    reached) before anything is written.
     """
     out = Path(out)
     specs = plan.specs()
-    logs = logs or default_logs(len(specs))
-    if logs not in LOG_POLICIES:
-        raise ConfigError(f"--logs {logs!r} is not a policy; use one of {', '.join(LOG_POLICIES)}")
-    check_folder(out, plan, extending)
+    old = check_folder(out, plan, extending)
+    logs = check_logs(logs or (old or {}).get("logs"), len(specs))
     cells = _Design(plan, out, logs)
     store = MetricsStore.load(out)
     todo = [s for s in specs if not cells.done(s, store)]
@@ -306,3 +313,76 @@ def _simulate(runner, cells: _Design, todo, store: MetricsStore, total: int, pro
             spec = todo[i]
             store.add({**row, "log": f"logs/{spec.log_name}" if jobs[i].log_path else ""})
             bar.update(task, advance=1, description=f"{spec.scenario} {spec.participant} {spec.condition}")
+
+
+#: Steps simulated and scored per second by one worker (``benchmarks/bench_study.py``, rounded down).
+STEPS_PER_S = 5.0e6
+
+#: Bytes of a kept log per logged row (zstd, byte-stream-split floats: 4.1 MB for 45,076 rows).
+LOG_BYTES_PER_ROW = 92
+
+#: A study estimated above either of these needs ``--yes`` (or an answer at the prompt).
+CONFIRM_ABOVE_S = 1800.0
+CONFIRM_ABOVE_BYTES = 20e9
+
+#: Gap [m] past the last slower vehicle at which a scenario ends (the step's PASSED_MARGIN_M).
+_PASSED_M = 10.0
+
+
+def expected_duration_s(scenario: Scenario, speed_kph: float) -> float:
+    """Simulated time [s] a scenario lasts: passing its farthest slower vehicle, then ``settle_s``.
+
+    Each vehicle at ``x_m`` driving at ``v`` is passed ``_PASSED_M`` behind after
+    ``(x_m + _PASSED_M) / (V - v)``; a scenario whose vehicles are never passed lasts
+    ``max_duration_s``. (Within 5 % of the simulated A and B.)
+    """
+    speed = speed_kph / 3.6
+    times = [(v.x_m + _PASSED_M) / (speed - v.speed_kph / 3.6) for v in scenario.vehicle]
+    if any(v.speed_kph / 3.6 >= speed for v in scenario.vehicle if v.beside_host is None):
+        return scenario.max_duration_s
+    return min(scenario.max_duration_s, max([0.0, *(t for t in times if t > 0)]) + scenario.settle_s)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a study will cost: trials, steps, wall time [s] and disk for its logs [bytes]."""
+
+    trials: int
+    steps: int
+    seconds: float
+    log_bytes: float
+
+    @property
+    def large(self) -> bool:
+        return self.seconds > CONFIRM_ABOVE_S or self.log_bytes > CONFIRM_ABOVE_BYTES
+
+    def __str__(self) -> str:
+        minutes = self.seconds / 60
+        when = f"{self.seconds:.0f} s" if minutes < 2 else f"{minutes:.0f} min"
+        when = when if minutes < 120 else f"{minutes / 60:.1f} h"
+        return (
+            f"{self.trials:,} trials, {self.steps / 1e9:.2f} billion steps: about {when} "
+            f"and {_size(self.log_bytes)} of logs"
+        )
+
+
+def _size(n_bytes: float) -> str:
+    return f"{n_bytes / 1e9:.1f} GB" if n_bytes >= 1e9 else f"{n_bytes / 1e6:.0f} MB"
+
+
+def estimate(plan: StudyPlan, logs: str | None = None, workers: int = 1) -> Estimate:
+    """The cost of running the whole of ``plan`` with ``workers`` workers and the ``logs`` policy.
+
+    Arithmetic only (no participant is drawn), so it is instant for any study size.
+    """
+    n, k = plan.n_participants, len(CONDITIONS)
+    logs = check_logs(logs, n * k * len(plan.scenarios))
+    kept = {"all": n, "first": min(n, SHOWN_PARTICIPANTS), "none": 0}[logs]
+    sim = plan.settings.sim
+    steps = rows = 0
+    for name in plan.scenarios:
+        per_trial = expected_duration_s(load_scenario(name), plan.settings.vehicle.speed_kph) / sim.dt_s
+        steps += int(per_trial) * n * k
+        rows += int(per_trial / sim.log_every) * kept * k
+    trials = n * k * len(plan.scenarios)
+    return Estimate(trials, steps, steps / (STEPS_PER_S * max(1, workers)), rows * LOG_BYTES_PER_ROW)

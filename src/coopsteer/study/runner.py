@@ -46,7 +46,7 @@ IN_PROCESS_UP_TO = 48
 MAX_CHUNK = 32
 
 #: Seconds to wait for an existing scheduler before giving up.
-CONNECT_TIMEOUT_S = 5
+CONNECT_TIMEOUT_S = 3
 
 
 class RunnerError(UserError):
@@ -184,40 +184,55 @@ class Runner:
         yield from _map_distributed(self.client, jobs, chunk or default_chunk(len(jobs), self.workers_now()))
 
 
+@contextmanager
 def _client(n_workers: int, scheduler: str | None):
-    """A dask client on a LocalCluster whose scratch space is a temporary folder, or on ``scheduler``."""
-    import dask
-    from dask.distributed import Client, LocalCluster
+    """A dask client on ``scheduler`` or on a LocalCluster of ``n_workers`` processes.
 
-    @contextmanager
-    def local():
-        with tempfile.TemporaryDirectory(prefix="coopsteer-dask-") as scratch:
-            with dask.config.set({"temporary-directory": scratch}):
-                cluster = LocalCluster(
-                    n_workers=n_workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                    local_directory=scratch,
-                )
-                with cluster, Client(cluster) as client:
+    dask's scratch space (of the scheduler, the nannies, the workers) is a temporary folder
+    removed on leaving, never ``/tmp/dask-scratch-space``.
+    """
+    import dask
+
+    with tempfile.TemporaryDirectory(prefix="coopsteer-dask-") as scratch:
+        with dask.config.set({"temporary-directory": scratch}):
+            if scheduler is not None:
+                with _remote(scheduler) as client:
+                    yield client
+            else:
+                with _local(n_workers, scratch) as client:
                     yield client
 
-    @contextmanager
-    def remote():
-        try:
-            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
-        except (OSError, ValueError, TypeError) as exc:
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise RunnerError(
-                f"cannot reach the dask scheduler at {scheduler!r} ({reason}); start one "
-                "(`dask scheduler`) and give its address, or leave out --scheduler"
-            ) from None
-        with client:
-            yield client
 
-    return remote() if scheduler is not None else local()
+@contextmanager
+def _local(n_workers: int, scratch: str):
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=n_workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":0",
+        silence_logs=logging.ERROR,
+        local_directory=scratch,
+    )
+    with cluster, Client(cluster) as client:
+        yield client
+
+
+@contextmanager
+def _remote(scheduler: str):
+    from dask.distributed import Client
+
+    try:
+        client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+    except (OSError, ValueError, TypeError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise RunnerError(
+            f"cannot reach the dask scheduler at {scheduler!r} ({reason}); start one "
+            "(`dask scheduler`) and give its address, or leave out --scheduler"
+        ) from None
+    with client:
+        yield client
 
 
 def _map_distributed(client, jobs: Sequence[TrialJob], chunk: int) -> Iterator[tuple[int, dict]]:

@@ -1,0 +1,74 @@
+"""The trial runner: the same rows in process and on two workers, bounded workers, clear errors."""
+
+import math
+import tempfile
+
+import pytest
+
+from coopsteer.config import Settings
+from coopsteer.driver.population import sample
+from coopsteer.scenario import load_scenario
+from coopsteer.study import runner
+from coopsteer.study.runner import Runner, RunnerError, TrialJob, default_chunk, resolve_workers, run_all
+
+
+def _jobs(n_people=1):
+    scenario = load_scenario("A")
+    jobs = []
+    for person in sample(n_people, 3, Settings().driver):
+        for cond in ("none", "gain_tuned", "tlc"):
+            labels = {"participant": person.id, "condition": cond}
+            jobs.append(TrialJob(Settings().with_condition(cond), person, scenario, 3, labels))
+    return jobs
+
+
+def test_two_local_workers_give_the_rows_of_one_process_and_leave_no_scratch(tmp_path, monkeypatch):
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setenv("TMPDIR", str(scratch))
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    jobs = _jobs()
+    alone = run_all(jobs, workers=1)
+    spread = run_all(jobs, workers=2, chunk=1)
+    assert [r["condition"] for r in spread] == ["none", "gain_tuned", "tlc"]
+    assert spread == alone
+    assert alone[0]["n_lane_changes"] > 0 and alone[0]["completed"]
+    assert list(scratch.iterdir()) == []  # the workers' scratch space went with the cluster
+
+
+def test_a_job_with_a_log_path_writes_its_log(tmp_path):
+    from coopsteer.sim.log import read_parquet
+
+    job = _jobs()[0]
+    job = TrialJob(
+        job.settings, job.participant, job.scenario, job.seed, {"position": 2}, str(tmp_path / "l.parquet")
+    )
+    (row,) = run_all([job])
+    frame, meta = read_parquet(tmp_path / "l.parquet")
+    assert meta["position"] == 2 and row["position"] == 2 and len(frame) > 1000
+
+
+def test_workers_are_capped_at_the_cores_and_few_trials_run_in_process(monkeypatch):
+    monkeypatch.setattr(runner, "cores", lambda: 2)
+    with pytest.warns(UserWarning, match="more than the 2 cores"):
+        assert resolve_workers(10, 64, None) == 2
+    assert resolve_workers(runner.IN_PROCESS_UP_TO, None, None) == 1
+    assert resolve_workers(runner.IN_PROCESS_UP_TO + 1, None, None) == 2
+    assert resolve_workers(5, 64, "tcp://somewhere:8786") == 0  # the cluster decides
+    with pytest.raises(RunnerError, match="--workers 0"):
+        resolve_workers(10, 0, None)
+
+
+def test_chunks_give_every_worker_work_and_stay_bounded():
+    for n, w in ((1, 1), (7, 2), (100, 2), (6000, 2), (6000, 64)):
+        c = default_chunk(n, w)
+        assert 1 <= c <= runner.MAX_CHUNK
+        assert math.ceil(n / c) >= min(n, 3 * w) or c == runner.MAX_CHUNK  # >= 3 tasks per worker
+
+
+def test_a_bad_chunk_and_an_unreachable_scheduler_are_refused():
+    with Runner(3, workers=1) as r, pytest.raises(RunnerError, match="chunk = 0"):
+        list(r.map(_jobs(), chunk=0))
+    with pytest.raises(RunnerError, match="cannot reach the dask scheduler at 'tcp://127.0.0.1:1'"):
+        with Runner(3, scheduler="tcp://127.0.0.1:1"):
+            pass

@@ -1,0 +1,81 @@
+"""The study's bounded-work options: --logs, --add-participants, the cost estimate and --yes, --scheduler."""
+
+import pandas as pd
+from typer.testing import CliRunner
+
+from coopsteer.cli import app
+from coopsteer.config import Settings
+from coopsteer.scenario import load_scenario
+from coopsteer.study.conduct import CONFIRM_ABOVE_S, StudyPlan, estimate, expected_duration_s
+
+cli = CliRunner()
+
+
+def invoke(*args):
+    return cli.invoke(app, [str(a) for a in args])
+
+
+def one_line_error(result, *words):
+    assert result.exit_code == 2, result.output
+    text = result.output.strip()
+    assert text.startswith("coopsteer: ") and len(text.splitlines()) == 1 and "Traceback" not in text, text
+    for w in words:
+        assert w in text, (w, text)
+
+
+def test_logs_none_keeps_no_log_and_first_keeps_the_shown_participants(tmp_path):
+    none, first = tmp_path / "none", tmp_path / "first"
+    assert (
+        invoke("study", "--out", none, "--scenarios", "A", "--participants", 3, "--logs", "none").exit_code
+        == 0
+    )
+    assert not any((none / "logs").iterdir())
+    rows = pd.read_csv(none / "metrics.csv", keep_default_na=False)
+    assert len(rows) == 9 and (rows["log"] == "").all() and (rows["n_lane_changes"] > 0).all()
+    assert (none / "report.html").is_file() and not list((none / "figures").glob("fig5_*"))
+    assert (
+        invoke("study", "--out", first, "--scenarios", "A", "--participants", 3, "--logs", "first").exit_code
+        == 0
+    )
+    kept = sorted(p.name for p in (first / "logs").iterdir())
+    assert kept == [f"A-{p}-{c}.parquet" for p in ("P01", "P02") for c in ("gain_tuned", "none", "tlc")]
+    assert {p.name for p in (first / "figures").glob("fig5_*")} == {"fig5_A_P01.png", "fig5_A_P02.png"}
+    # the metrics do not depend on which logs are kept
+    assert (none / "table2.csv").read_bytes() == (first / "table2.csv").read_bytes()
+
+
+def test_add_participants_extends_a_study_to_the_one_run_at_once(tmp_path):
+    grown, whole = tmp_path / "grown", tmp_path / "whole"
+    base = ("--scenarios", "A", "--logs", "none")
+    assert invoke("study", "--out", grown, "--participants", 1, *base).exit_code == 0
+    before = pd.read_parquet(grown / "metrics.parquet")
+    result = invoke("study", "--out", grown, "--add-participants", 1)
+    assert result.exit_code == 0 and "3 simulated, 3 already done" in result.output
+    assert invoke("study", "--out", whole, "--participants", 2, *base).exit_code == 0
+    assert (grown / "table2.csv").read_bytes() == (whole / "table2.csv").read_bytes()
+    assert pd.read_parquet(grown / "metrics.parquet").iloc[:3].equals(before)
+    one_line_error(invoke("study", "--out", grown, "--add-participants", 1, "--seed", 3), "leave out --seed")
+    one_line_error(invoke("study", "--out", tmp_path / "new", "--add-participants", 1), "no study to extend")
+    assert not (tmp_path / "new").exists()
+
+
+def test_a_large_study_states_its_cost_and_needs_yes(tmp_path):
+    out = tmp_path / "big"
+    one_line_error(invoke("study", "--out", out, "--participants", 100000), "600,000 trials", "--yes")
+    assert not out.exists()
+    cost = estimate(StudyPlan(Settings(), n_participants=100000), "none", 2)
+    assert cost.large and cost.seconds > CONFIRM_ABOVE_S and cost.log_bytes == 0
+    assert not estimate(StudyPlan(Settings()), None, 1).large
+
+
+def test_the_expected_duration_is_close_to_the_simulated_one():
+    # the simulated default trials last 154 s (A) and 450 s (B)
+    assert abs(expected_duration_s(load_scenario("A"), 60.0) - 154.3) < 0.1 * 154.3
+    assert abs(expected_duration_s(load_scenario("B"), 60.0) - 450.5) < 0.1 * 450.5
+
+
+def test_bad_logs_policy_and_unreachable_scheduler_write_nothing(tmp_path):
+    out = tmp_path / "s"
+    one_line_error(invoke("study", "--out", out, "--logs", "some"), "--logs 'some'", "all, first, none")
+    one_line_error(invoke("study", "--out", out, "--scheduler", "tcp://127.0.0.1:1"), "cannot reach")
+    assert not out.exists()

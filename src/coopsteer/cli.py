@@ -6,6 +6,8 @@ Every command turns a known kind of bad input into one line on stderr and exit c
 from __future__ import annotations
 
 import sys
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -114,15 +116,24 @@ def study(
         if not names:
             raise UserError("--scenarios is empty; give e.g. A,B")
         plan = StudyPlan(settings_from(config), names, participants, seed)
-    workers = _confirm_cost(plan, logs, workers, scheduler, yes)
-    summary = run_study(
-        out, plan, workers=workers, scheduler=scheduler, logs=logs, extending=add_participants is not None
-    )
+    with _one_line_warnings():
+        workers = _confirm_cost(plan, logs, workers, scheduler, yes)
+        summary = run_study(
+            out, plan, workers=workers, scheduler=scheduler, logs=logs, extending=add_participants is not None
+        )
     report = build_outputs(out)
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
         f"done). Report: {report.resolve()}"
     )
+
+
+@contextmanager
+def _one_line_warnings():
+    """Warnings (a capped worker count, ...) as one ``coopsteer:`` line each on stderr."""
+    with warnings.catch_warnings():
+        warnings.showwarning = lambda message, *args, **kwargs: typer.echo(f"coopsteer: {message}", err=True)
+        yield
 
 
 def _given(ctx: typer.Context, name: str) -> bool:
@@ -133,17 +144,11 @@ def _given(ctx: typer.Context, name: str) -> bool:
 
 def _confirm_cost(plan, logs, workers, scheduler, yes) -> int | None:
     """Bound the work: cap the workers at the cores, print the estimate, ask above the threshold."""
-    import warnings
-
     from coopsteer.study.conduct import estimate
     from coopsteer.study.runner import IN_PROCESS_UP_TO, resolve_workers
 
     n_trials = plan.n_participants * 3 * len(plan.scenarios)
-    with warnings.catch_warnings(record=True) as notes:
-        warnings.simplefilter("always")
-        n_workers = resolve_workers(n_trials, workers, scheduler)
-    for note in notes:
-        typer.echo(f"coopsteer: {note.message}", err=True)
+    n_workers = resolve_workers(n_trials, workers, scheduler)
     cost = estimate(plan, logs, max(1, n_workers))
     if cost.large and not yes and not sys.stdin.isatty():
         raise UserError(f"this study is large ({cost}); add --yes to run it, or use fewer --participants")
@@ -203,6 +208,99 @@ def sweep(
     names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
     table = run_sweep(out, settings_from(config), key, values, names, participants, seed, workers)
     typer.echo(f"{len(values)} studies, {len(table)} rows -> {(out / 'sweep.csv').resolve()}")
+
+
+WorkersOpt = Annotated[
+    int | None,
+    typer.Option(help="local worker processes (default: one per core above 48 trials, capped at the cores)"),
+]
+SchedulerOpt = Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")]
+
+
+@app.command()
+@reports_errors
+def sensitivity(
+    param: Annotated[
+        list[str], typer.Option(help="a setting and its range, table.field=low:high; repeatable")
+    ],
+    samples: Annotated[
+        int, typer.Option(help="Sobol' base samples N (a power of two); N*(D+2) points")
+    ] = 1024,
+    participants: Annotated[int, typer.Option(help="participants at every point")] = 5,
+    scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A",
+    seed: Annotated[int, typer.Option(help="seed of the points and the participants")] = 2015,
+    out: Annotated[Path, typer.Option(help="folder for points.parquet, sensitivity.csv and .png")] = Path(
+        "sensitivity"
+    ),
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    config: ConfigOpt = None,
+):
+    """Sobol' sensitivity (first order and total, with CIs) of the paper's metrics to settings."""
+    from coopsteer.study.sensitivity import parse_range, run_sensitivity
+
+    ranges = [parse_range(p) for p in param]
+    names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
+    with _one_line_warnings():
+        table = run_sensitivity(
+            out,
+            settings_from(config),
+            ranges,
+            samples,
+            participants,
+            names,
+            seed,
+            workers=workers,
+            scheduler=scheduler,
+        )
+    top = table.dropna().sort_values("ST", ascending=False).head(5)
+    typer.echo(top.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    typer.echo(f"{len(table)} indices -> {(out / 'sensitivity.csv').resolve()}")
+
+
+@app.command()
+@reports_errors
+def power(
+    n: Annotated[
+        str, typer.Option("--n", help="participant counts to assess, e.g. 5,10,15,20")
+    ] = "5,10,15,20",
+    studies: Annotated[int, typer.Option(help="simulated experiments per count")] = 1000,
+    pool: Annotated[
+        int | None, typer.Option(help="virtual participants to draw from (default 4 x max n)")
+    ] = None,
+    alpha: Annotated[float, typer.Option(help="significance level, after Holm's correction")] = 0.05,
+    scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    seed: Annotated[int, typer.Option(help="seed of the pool and of the draws")] = 2015,
+    out: Annotated[Path, typer.Option(help="folder for the pool study, power.csv and power.png")] = Path(
+        "power"
+    ),
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    config: ConfigOpt = None,
+):
+    """Simulation-based power of the paper's comparisons for each participant count."""
+    from coopsteer.study.power import parse_counts, run_power
+
+    counts = parse_counts(n)
+    names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
+    with _one_line_warnings():
+        table = run_power(
+            out,
+            settings_from(config),
+            names,
+            counts,
+            pool,
+            studies,
+            seed,
+            alpha,
+            workers=workers,
+            scheduler=scheduler,
+        )
+    wide = table[table["test"] == "paired_t"].pivot_table(
+        index=["scenario", "metric", "comparison"], columns="n", values="power"
+    )
+    typer.echo(wide.to_string(float_format=lambda v: f"{v:.2f}"))
+    typer.echo(f"power (paired t, Holm) -> {(out / 'power.csv').resolve()}")
 
 
 CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")

@@ -23,14 +23,13 @@ from functools import cached_property
 from pathlib import Path
 
 import pandas as pd
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from coopsteer import __version__
 from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed, settings_from_dict
 from coopsteer.driver.population import Participant, sample
 from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.study.design import TrialSpec, design
-from coopsteer.study.runner import Runner, TrialJob
+from coopsteer.study.runner import Runner, TrialJob, track
 
 MANIFEST = "manifest.json"
 METRICS = "metrics.parquet"
@@ -163,7 +162,8 @@ def extend_plan(out: str | Path, more: int) -> StudyPlan:
         raise ConfigError(f"{out / MANIFEST} lacks {exc}; it is not a study manifest") from None
 
 
-def _write_json(path: Path, data: dict) -> None:
+def write_json(path: Path, data: dict) -> None:
+    """Write ``data`` as JSON to a temporary file beside ``path``, then rename it (atomic)."""
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(json.dumps(data, indent=1, default=str))
     os.replace(tmp, path)
@@ -176,27 +176,35 @@ def trial_key(scenario: str, participant: str, condition: str) -> str:
 
 @dataclass
 class MetricsStore:
-    """The rows of ``metrics.parquet``, rewritten atomically at most every :data:`SAVE_EVERY_S`."""
+    """Rows of metrics in a Parquet file, rewritten atomically at most every :data:`SAVE_EVERY_S`.
+
+    A row's key is its ``keys`` columns joined by ``-`` (for a study: scenario, participant,
+    condition, which sorts as the log file names do).
+    """
 
     path: Path
+    keys: tuple[str, ...] = ("scenario", "participant", "condition")
     rows: dict[str, dict] = field(default_factory=dict)
     saved_at: float = 0.0
     unsaved: bool = False
 
     @classmethod
-    def load(cls, folder: Path) -> MetricsStore:
-        """The rows already in ``folder`` (none if its ``metrics.parquet`` is missing or unreadable)."""
-        store = cls(folder / METRICS)
+    def load(cls, folder: Path, name: str = METRICS, keys: tuple[str, ...] | None = None) -> MetricsStore:
+        """The rows already in ``folder / name`` (none if it is missing or unreadable)."""
+        store = cls(folder / name) if keys is None else cls(folder / name, keys)
         try:
             frame = pd.read_parquet(store.path)
         except (OSError, ValueError):
             return store
         for row in frame.to_dict("records"):
-            store.rows[trial_key(row["scenario"], row["participant"], row["condition"])] = row
+            store.rows[store.key(row)] = row
         return store
 
+    def key(self, row: dict) -> str:
+        return "-".join(str(row[k]) for k in self.keys)
+
     def add(self, row: dict) -> None:
-        self.rows[trial_key(row["scenario"], row["participant"], row["condition"])] = row
+        self.rows[self.key(row)] = row
         self.unsaved = True
         if time.monotonic() - self.saved_at >= SAVE_EVERY_S:
             self.save()
@@ -294,7 +302,7 @@ def run_study(
         manifest = prepare_folder(out, plan, extending)
         manifest["logs"] = logs
         manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
-        _write_json(out / MANIFEST, manifest)
+        write_json(out / MANIFEST, manifest)
         try:
             _simulate(runner, cells, todo, store, len(specs), progress, chunk)
         finally:
@@ -305,14 +313,15 @@ def run_study(
 
 def _simulate(runner, cells: _Design, todo, store: MetricsStore, total: int, progress: bool, chunk) -> None:
     """Run ``todo`` on ``runner`` and stream each row into ``store``, with a progress bar and ETA."""
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     jobs = [cells.job(spec) for spec in todo]
-    with Progress(*columns, disable=not progress, transient=True) as bar:
-        task = bar.add_task("simulating trials", total=total, completed=total - len(todo))
-        for i, row in runner.map(jobs, chunk):
-            spec = todo[i]
-            store.add({**row, "log": f"logs/{spec.log_name}" if jobs[i].log_path else ""})
-            bar.update(task, advance=1, description=f"{spec.scenario} {spec.participant} {spec.condition}")
+
+    def label(item) -> str:
+        spec = todo[item[0]]
+        return f"{spec.scenario} {spec.participant} {spec.condition}"
+
+    rows = track(runner.map(jobs, chunk), total, total - len(todo), label, progress)
+    for i, row in rows:
+        store.add({**row, "log": f"logs/{todo[i].log_name}" if jobs[i].log_path else ""})
 
 
 #: Steps simulated and scored per second by one worker (``benchmarks/bench_study.py``, rounded down).

@@ -294,6 +294,23 @@ def run_trials(
         yield from runner.map(jobs, chunk)
 
 
+def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: bool = True) -> Iterator:
+    """Pass ``rows`` through with a progress bar and ETA (rich) on stderr.
+
+    ``total`` counts every trial of the run, ``completed`` those done before it started (a
+    resumed run); ``label(item)`` gives the text beside the bar.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=Console(stderr=True), disable=not enabled, transient=True) as bar:
+        task = bar.add_task("simulating trials", total=total, completed=completed)
+        for item in rows:
+            yield item
+            bar.update(task, advance=1, description=label(item) if label else "simulating trials")
+
+
 def run_all(jobs: Sequence[TrialJob], **options) -> list[dict]:
     """The rows of every job in the order of ``jobs`` (:func:`run_trials` collected)."""
     rows: list[dict | None] = [None] * len(jobs)

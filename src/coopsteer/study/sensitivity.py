@@ -1,0 +1,275 @@
+"""Global sensitivity of the paper's metrics to any settings: Sobol' indices by SALib.
+
+``coopsteer sensitivity --param estimator.window_s=0.2:2 --param assist.b=0.2:0.8 --samples 1024``
+varies the chosen settings together, uniformly over their ranges, on Saltelli's extension of
+a scrambled Sobol' sequence (``SALib.sample.sobol``, ``N * (D + 2)`` points for ``N`` base
+samples and ``D`` parameters). At every point the same virtual participants (one seed: common
+random numbers) drive every condition of the chosen scenarios; the outputs are the mean over
+participants of each of the paper's five metrics per scenario and condition. For each output
+and parameter ``SALib.analyze.sobol`` gives the first-order index ``S1`` (the share of the
+output's variance the parameter explains alone) and the total index ``ST`` (alone and in
+interactions), each with a bootstrap confidence interval (95 %, 100 resamples).
+
+A parameter is ``table.field`` (any real-valued setting) or ``driver.<name>`` (the mean of that
+parameter's population distribution). Its range must lie within the setting's bounds (and,
+for a driver mean, within the distribution's ``low``/``high``). The folder holds
+``manifest.json``, ``points.parquet`` (one row per simulated trial, streamed, so an
+interrupted analysis resumes), ``sensitivity.csv`` and ``sensitivity.png``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from annotated_types import Ge, Gt, Le, Lt
+
+from coopsteer import __version__
+from coopsteer.analysis import PAPER_METRICS
+from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed, settings_from_dict
+from coopsteer.driver.population import sample
+from coopsteer.scenario import load_scenario
+from coopsteer.study.conduct import MANIFEST, MetricsStore, read_manifest, write_json
+from coopsteer.study.runner import Runner, TrialJob, track
+
+SENSITIVITY_COLUMNS = ["scenario", "condition", "metric", "parameter", "S1", "S1_conf", "ST", "ST_conf"]
+POINT_KEYS = ("point", "scenario", "participant", "condition")
+
+
+def parse_range(text: str) -> tuple[str, float, float]:
+    """``"table.field=low:high"`` -> (key, low, high), numbers checked; low < high."""
+    key, sep, rng = text.partition("=")
+    low, sep2, high = rng.partition(":")
+    try:
+        if not (sep and sep2):
+            raise ValueError
+        lo, hi = float(low), float(high)
+    except ValueError:
+        raise ConfigError(
+            f"--param {text!r} needs the form table.field=low:high, e.g. estimator.window_s=0.2:2"
+        ) from None
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
+        raise ConfigError(f"--param {text!r}: low ({low}) must be below high ({high})")
+    return key.strip(), lo, hi
+
+
+def _field(settings: Settings, key: str):
+    """(model class, field name, current value) of ``table.field``; ConfigError if it is no setting."""
+    table, _, name = key.partition(".")
+    node = getattr(settings, table, None)
+    if node is None or not name or name not in type(node).model_fields:
+        raise ConfigError(
+            f"--param '{key}' is not a setting; use table.field (e.g. assist.b) or driver.<name>"
+        )
+    return type(node), name, getattr(node, name)
+
+
+def bounds(settings: Settings, key: str) -> tuple[float, float, bool, bool]:
+    """The allowed interval of a setting: (low, high, low included, high included)."""
+    model, name, value = _field(settings, key)
+    if key.startswith("driver."):
+        return value.low, value.high, True, True
+    if type(value) is not float:
+        raise ConfigError(
+            f"--param '{key}' is a {type(value).__name__} setting; vary real-valued settings only"
+        )
+    lo, hi, lo_in, hi_in = -np.inf, np.inf, False, False
+    for rule in model.model_fields[name].metadata:
+        if isinstance(rule, Ge | Gt):
+            lo, lo_in = float(getattr(rule, "ge", getattr(rule, "gt", None))), isinstance(rule, Ge)
+        if isinstance(rule, Le | Lt):
+            hi, hi_in = float(getattr(rule, "le", getattr(rule, "lt", None))), isinstance(rule, Le)
+    return lo, hi, lo_in, hi_in
+
+
+def check_range(settings: Settings, key: str, low: float, high: float) -> None:
+    """Refuse a range reaching outside the setting's bounds, naming them."""
+    lo, hi, lo_in, hi_in = bounds(settings, key)
+    inside_lo = low >= lo if lo_in else low > lo
+    inside_hi = high <= hi if hi_in else high < hi
+    if not (inside_lo and inside_hi):
+        allowed = f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
+        raise ConfigError(f"--param {key}={low:g}:{high:g} reaches outside the setting's range {allowed}")
+
+
+def with_values(settings: Settings, values: dict[str, float]) -> Settings:
+    """The settings with ``table.field`` (or ``driver.<name>``'s mean) set to each value, validated."""
+    data = settings.model_dump()
+    for key, value in values.items():
+        table, _, name = key.partition(".")
+        if table == "driver":
+            data[table][name]["mean"] = float(value)
+        else:
+            data[table][name] = float(value)
+    return settings_from_dict(data)
+
+
+def problem(ranges: list[tuple[str, float, float]]) -> dict:
+    """The SALib problem of the ranges."""
+    return {
+        "num_vars": len(ranges),
+        "names": [k for k, _, _ in ranges],
+        "bounds": [[a, b] for _, a, b in ranges],
+    }
+
+
+def sample_points(ranges, samples: int, seed: int) -> np.ndarray:
+    """Saltelli / Sobol' points (``samples * (D + 2)`` rows, first order and total only)."""
+    from SALib.sample import sobol
+
+    if samples < 1 or samples & (samples - 1):
+        raise ConfigError(
+            f"--samples {samples} must be a power of two (64, 256, 1024, ...) for Sobol' points"
+        )
+    return sobol.sample(problem(ranges), samples, calc_second_order=False, scramble=True, seed=seed)
+
+
+def point_jobs(settings: Settings, names, points, scenarios, n: int, seed: int, skip) -> list[TrialJob]:
+    """Every trial of every point not in ``skip`` (keys as :data:`POINT_KEYS`), the same people at each."""
+    loaded = {name: load_scenario(name) for name in scenarios}
+    varies_people = any(k.startswith("driver.") for k in names)
+    people = sample(n, seed, settings.driver)
+    jobs = []
+    for k, x in enumerate(points):
+        base = with_values(settings, dict(zip(names, x, strict=True)))
+        if varies_people:
+            people = sample(n, seed, base.driver)
+        for cond in CONDITIONS:
+            with_cond = base.with_condition(cond)
+            for scenario in loaded.values():
+                for person in people:
+                    labels = {
+                        "point": k,
+                        "scenario": scenario.name,
+                        "participant": person.id,
+                        "condition": cond,
+                    }
+                    if "-".join(str(labels[c]) for c in POINT_KEYS) not in skip:
+                        jobs.append(TrialJob(with_cond, person, scenario, seed, labels))
+    return jobs
+
+
+def indices(rows: pd.DataFrame, ranges, n_points: int, seed: int) -> pd.DataFrame:
+    """Sobol' S1 and ST with 95 % confidence half-widths per scenario, condition, metric and parameter.
+
+    The output of a point is the mean over its participants; an output that is not finite at
+    every point (a metric undefined somewhere) gives NaN indices.
+    """
+    from SALib.analyze import sobol
+
+    names = [k for k, _, _ in ranges]
+    means = rows.groupby(["scenario", "condition", "point"])[list(PAPER_METRICS)].mean()
+    out = []
+    for (scenario, condition), group in means.groupby(level=[0, 1], sort=True):
+        group = group.droplevel([0, 1]).reindex(range(n_points))
+        for metric in PAPER_METRICS:
+            y = group[metric].to_numpy(dtype=float)
+            nan = {"S1": [np.nan] * len(names), "S1_conf": [np.nan] * len(names)}
+            nan |= {"ST": nan["S1"], "ST_conf": nan["S1"]}
+            ok = np.isfinite(y).all() and np.ptp(y) > 0
+            res = sobol.analyze(problem(ranges), y, calc_second_order=False, seed=seed) if ok else nan
+            for i, name in enumerate(names):
+                out.append(
+                    [scenario, condition, metric, name, *(float(res[c][i]) for c in SENSITIVITY_COLUMNS[4:])]
+                )
+    return pd.DataFrame(out, columns=SENSITIVITY_COLUMNS)
+
+
+def plot_indices(table: pd.DataFrame, path: Path) -> Path:
+    """S1 and ST with their confidence intervals: a panel per metric x (scenario, condition)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = list(dict.fromkeys(zip(table["scenario"], table["condition"], strict=True)))
+    fig, axes = plt.subplots(
+        len(PAPER_METRICS), len(cells), figsize=(2.8 * len(cells), 2.0 * len(PAPER_METRICS)), squeeze=False
+    )
+    for r, metric in enumerate(PAPER_METRICS):
+        for c, (scenario, condition) in enumerate(cells):
+            ax = axes[r][c]
+            rows = table[(table["metric"] == metric) & (table["scenario"] == scenario)]
+            rows = rows[rows["condition"] == condition]
+            y = np.arange(len(rows))
+            ax.barh(y - 0.2, rows["S1"], 0.4, xerr=rows["S1_conf"], label="first order S1", color="#1f77b4")
+            ax.barh(y + 0.2, rows["ST"], 0.4, xerr=rows["ST_conf"], label="total ST", color="#ff7f0e")
+            ax.set_yticks(y, rows["parameter"], fontsize=6)
+            ax.set_xlim(-0.1, 1.1)
+            ax.set_title(f"{metric}, {scenario} {condition}", fontsize=7)
+    axes[0][0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _manifest(settings, ranges, samples, n, scenarios, seed) -> dict:
+    return {
+        "kind": "sensitivity",
+        "version": __version__,
+        "seed": seed,
+        "samples": samples,
+        "params": [{"name": k, "low": a, "high": b} for k, a, b in ranges],
+        "n_participants": n,
+        "scenarios": list(scenarios),
+        "settings": settings.model_dump(mode="json"),
+    }
+
+
+def _check_out(out: Path, manifest: dict) -> None:
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a folder; give a folder")
+    old = read_manifest(out)
+    same = {k: v for k, v in manifest.items() if k != "version"}
+    if old is not None and {k: v for k, v in old.items() if k != "version"} != same:
+        raise ConfigError(f"{out} holds another analysis (or a study); use another --out folder")
+
+
+def run_sensitivity(
+    out: str | Path,
+    settings: Settings,
+    ranges: list[tuple[str, float, float]],
+    samples: int = 1024,
+    participants: int = 5,
+    scenarios: tuple[str, ...] = ("A",),
+    seed: int = 2015,
+    progress: bool = True,
+    **runner,
+) -> pd.DataFrame:
+    """Simulate every point (resuming), compute the indices, write ``sensitivity.csv`` and the figure.
+
+    ``runner`` options (``workers``, ``scheduler``, ``chunk``) go to
+    :class:`coopsteer.study.runner.Runner`. Everything is checked before anything is written.
+    """
+    out, seed = Path(out), check_seed(seed)
+    if not ranges:
+        raise ConfigError("give at least one --param table.field=low:high")
+    names = [k for k, _, _ in ranges]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"--param names a setting twice ({', '.join(names)}); give each once")
+    if participants < 1:
+        raise ConfigError(f"--participants {participants} must be 1 or more")
+    for key, low, high in ranges:
+        check_range(settings, key, low, high)
+    points = sample_points(ranges, samples, seed)
+    manifest = _manifest(settings, ranges, samples, participants, scenarios, seed)
+    _check_out(out, manifest)
+    store = MetricsStore.load(out, "points.parquet", POINT_KEYS)
+    jobs = point_jobs(settings, names, points, scenarios, participants, seed, store.rows)
+    total = len(points) * participants * len(CONDITIONS) * len(scenarios)
+    chunk = runner.pop("chunk", None)
+    with Runner(len(jobs), **runner) as pool:
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / MANIFEST, manifest)
+        try:
+            for _, row in track(pool.map(jobs, chunk), total, total - len(jobs), enabled=progress):
+                store.add(row)
+        finally:
+            if store.unsaved:
+                store.save()
+    table = indices(store.frame(), ranges, len(points), seed)
+    table.to_csv(out / "sensitivity.csv", index=False)
+    plot_indices(table, out / "sensitivity.png")
+    return table

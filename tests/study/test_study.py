@@ -91,7 +91,7 @@ def test_a_killed_study_resumes_without_redoing_finished_trials(tmp_path, monkey
 
     monkeypatch.setattr(runner, "run_job", dies_on_third)
     with pytest.raises(KeyboardInterrupt):
-        run_study(out, PLAN, progress=False)
+        run_study(out, PLAN, progress=False, workers=1)
     done = sorted(p.name for p in (out / "logs").iterdir())
     assert len(done) == 2 and all(n.endswith(".parquet") for n in done)  # no half-written file
     stamps = {n: (out / "logs" / n).stat().st_mtime_ns for n in done}

@@ -29,10 +29,15 @@ import os
 import tempfile
 import warnings
 from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
+from itertools import islice
+
+import pandas as pd
 
 from coopsteer.analysis import metrics
+from coopsteer.analysis.metrics import OPTIONAL_COLUMNS, REQUIRED_COLUMNS
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
 from coopsteer.errors import UserError
@@ -70,10 +75,15 @@ class TrialJob:
     log_path: str | None = None
 
 
+#: The log columns the metrics read (the others are not copied out of the log array to score it).
+SCORED_COLUMNS = (*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS)
+
+
 def trial_row(job: TrialJob, result: TrialResult) -> dict:
     """The row of one trial: its labels, every metric (from the in-memory log) and its outcome."""
     road = job.settings.road
-    scores = metrics(result.to_pandas(), lane_width_m=road.lane_width_m, traffic_side=road.traffic_side)
+    frame = pd.DataFrame({name: result.log[name] for name in SCORED_COLUMNS})
+    scores = metrics(frame, lane_width_m=road.lane_width_m, traffic_side=road.traffic_side)
     return {
         **job.labels,
         **scores.to_dict("records")[0],
@@ -147,6 +157,8 @@ class Runner:
 
     def __init__(self, n_trials: int, workers: int | None = None, scheduler: str | None = None):
         self.n_workers = resolve_workers(n_trials, workers, scheduler)
+        # in this process, trials run on one thread per core unless one worker was asked for
+        self.threads = 1 if workers == 1 else min(cores(), max(1, n_trials))
         self.scheduler = scheduler
         self.client = None
         self._stack = ExitStack()
@@ -178,8 +190,7 @@ class Runner:
         if chunk is not None and chunk < 1:
             raise RunnerError(f"chunk = {chunk}; give 1 or more trials per task")
         if self.client is None:
-            for i, job in enumerate(jobs):
-                yield i, run_job(job)
+            yield from _map_threads(jobs, self.threads)
             return
         yield from _map_distributed(self.client, jobs, chunk or default_chunk(len(jobs), self.workers_now()))
 
@@ -233,6 +244,27 @@ def _remote(scheduler: str):
         ) from None
     with client:
         yield client
+
+
+def _map_threads(jobs: Sequence[TrialJob], threads: int) -> Iterator[tuple[int, dict]]:
+    """Run the jobs in this process on ``threads`` threads (the compiled loop, the filters and the
+    Parquet writer release the GIL); yield rows as trials finish, at most two per thread ahead."""
+    if threads == 1:
+        for i, job in enumerate(jobs):
+            yield i, run_job(job)
+        return
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        todo = iter(enumerate(jobs))
+        pending = {}
+        for i, job in islice(todo, 2 * threads):
+            pending[pool.submit(run_job, job)] = i
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                i = pending.pop(future)
+                for j, job in islice(todo, 1):
+                    pending[pool.submit(run_job, job)] = j
+                yield i, future.result()
 
 
 def _map_distributed(client, jobs: Sequence[TrialJob], chunk: int) -> Iterator[tuple[int, dict]]:

@@ -29,6 +29,11 @@ def settings_from(path: Path | None) -> Settings:
 
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", "-c", help="settings TOML file")]
+WorkersOpt = Annotated[
+    int | None,
+    typer.Option(help="local worker processes (default: one per core above 48 trials, capped at the cores)"),
+]
+SchedulerOpt = Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")]
 
 
 @app.command()
@@ -81,13 +86,8 @@ def study(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            help="local worker processes (default: one per core above 48 trials, capped at the cores)"
-        ),
-    ] = None,
-    scheduler: Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")] = None,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
     logs: Annotated[
         str | None,
         typer.Option(help="logs to keep: all, first (Figs. 5-6 only) or none; default all up to 60 trials"),
@@ -196,25 +196,22 @@ def sweep(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of every study in the sweep")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
-    workers: Annotated[int, typer.Option(help="local worker processes (dask.distributed)")] = 1,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
     config: ConfigOpt = None,
 ):
     """Repeat the study over values of one setting; see the effect on the paper's metrics."""
     from coopsteer.study.sweep import parse_assignment, run_sweep
 
-    if participants < 1 or workers < 1:
-        raise UserError("--participants and --workers must be 1 or more")
+    if participants < 1:
+        raise UserError("--participants must be 1 or more")
     key, values = parse_assignment(set_)
     names = tuple(s.strip() for s in scenarios.split(",") if s.strip())
-    table = run_sweep(out, settings_from(config), key, values, names, participants, seed, workers)
+    with _one_line_warnings():
+        table = run_sweep(
+            out, settings_from(config), key, values, names, participants, seed, workers, scheduler
+        )
     typer.echo(f"{len(values)} studies, {len(table)} rows -> {(out / 'sweep.csv').resolve()}")
-
-
-WorkersOpt = Annotated[
-    int | None,
-    typer.Option(help="local worker processes (default: one per core above 48 trials, capped at the cores)"),
-]
-SchedulerOpt = Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")]
 
 
 @app.command()

@@ -62,15 +62,16 @@ def run_sweep(
     scenarios: tuple[str, ...],
     participants: int,
     seed: int,
-    workers: int = 1,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> pd.DataFrame:
-    """One study per value; returns (and writes) the combined table."""
+    """One study per value; returns (and writes) the combined table (trials on the study's runner)."""
     out = Path(out)
     plans = [(v, StudyPlan(_with(base, key, v), scenarios, participants, seed)) for v in values]
     rows = []
     for value, plan in plans:
         folder = out / f"{key}={value:g}" if isinstance(value, float) else out / f"{key}={value}"
-        run_study(folder, plan, workers=workers)
+        run_study(folder, plan, workers=workers, scheduler=scheduler)
         build_outputs(folder)
         table = pd.read_csv(folder / "table2.csv")
         table.insert(0, key, value)

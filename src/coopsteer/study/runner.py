@@ -36,8 +36,8 @@ from itertools import islice
 
 import pandas as pd
 
-from coopsteer.analysis import metrics
-from coopsteer.analysis.metrics import OPTIONAL_COLUMNS, REQUIRED_COLUMNS
+from coopsteer.analysis._validate import lane_geometry
+from coopsteer.analysis.metrics import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, MetricParams, trial_metrics
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
 from coopsteer.errors import UserError
@@ -83,10 +83,10 @@ def trial_row(job: TrialJob, result: TrialResult) -> dict:
     """The row of one trial: its labels, every metric (from the in-memory log) and its outcome."""
     road = job.settings.road
     frame = pd.DataFrame({name: result.log[name] for name in SCORED_COLUMNS})
-    scores = metrics(frame, lane_width_m=road.lane_width_m, traffic_side=road.traffic_side)
+    geometry = lane_geometry(road.lane_width_m, road.traffic_side)
     return {
         **job.labels,
-        **scores.to_dict("records")[0],
+        **trial_metrics(frame, geometry, MetricParams()),
         "completed": result.meta["completed"],
         "collision_samples": result.meta["collisions"],
     }

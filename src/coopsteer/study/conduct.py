@@ -67,15 +67,15 @@ class StudyPlan:
             load_scenario(name)
 
     @cached_property
-    def _people(self) -> tuple[Participant, ...]:
+    def people(self) -> tuple[Participant, ...]:
         return tuple(sample(self.n_participants, self.seed, self.settings.driver))
 
     def participants(self) -> list[Participant]:
-        return list(self._people)
+        return list(self.people)
 
     def specs(self) -> list[TrialSpec]:
         """Every trial of the design, in driving order."""
-        return design(self.scenarios, [p.id for p in self._people], self.seed)
+        return design(self.scenarios, [p.id for p in self.people], self.seed)
 
     def manifest(self) -> dict:
         return {
@@ -84,7 +84,7 @@ class StudyPlan:
             "scenarios": list(self.scenarios),
             "n_participants": self.n_participants,
             "settings": self.settings.model_dump(mode="json"),
-            "participants": [p.as_dict() for p in self._people],
+            "participants": [p.as_dict() for p in self.people],
         }
 
 
@@ -187,6 +187,7 @@ class MetricsStore:
     rows: dict[str, dict] = field(default_factory=dict)
     saved_at: float = 0.0
     unsaved: bool = False
+    save_s: float = 0.0
 
     @classmethod
     def load(cls, folder: Path, name: str = METRICS, keys: tuple[str, ...] | None = None) -> MetricsStore:
@@ -206,7 +207,8 @@ class MetricsStore:
     def add(self, row: dict) -> None:
         self.rows[self.key(row)] = row
         self.unsaved = True
-        if time.monotonic() - self.saved_at >= SAVE_EVERY_S:
+        # at most every SAVE_EVERY_S, and rarely enough that rewriting takes < 5 % of the time
+        if time.monotonic() - self.saved_at >= max(SAVE_EVERY_S, 20 * self.save_s):
             self.save()
 
     def frame(self) -> pd.DataFrame:
@@ -217,10 +219,12 @@ class MetricsStore:
         """Write the rows to a temporary file beside ``metrics.parquet``, then rename it."""
         if not self.rows:
             return
+        start = time.monotonic()
         tmp = self.path.with_name(f".{self.path.name}.tmp")
         self.frame().to_parquet(tmp, index=False)
         os.replace(tmp, self.path)
         self.saved_at, self.unsaved = time.monotonic(), False
+        self.save_s = self.saved_at - start
 
 
 @dataclass(frozen=True)
@@ -237,8 +241,7 @@ class _Design:
 
     @cached_property
     def settings(self) -> dict[str, Settings]:
-        conditions = {s.condition for s in self.plan.specs()}
-        return {c: self.plan.settings.with_condition(c) for c in sorted(conditions)}
+        return {c: self.plan.settings.with_condition(c) for c in CONDITIONS}
 
     def key(self, spec: TrialSpec) -> str:
         return trial_key(self.scenarios[spec.scenario].name, spec.participant, spec.condition)
@@ -261,10 +264,9 @@ class _Design:
             "position": spec.position,
         }
         log = str(self.out / "logs" / spec.log_name) if self.keeps_log(spec) else None
-        people = self.plan.participants()
         return TrialJob(
             self.settings[spec.condition],
-            people[spec.participant_index],
+            self.plan.people[spec.participant_index],
             scenario,
             self.plan.seed,
             labels,

@@ -15,6 +15,7 @@ Prints the ratio of 3 to 2 (target <= 1.2) and the peak memory (target < 2 GB).
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -44,9 +45,15 @@ def tree_rss(proc: psutil.Process) -> int:
     return total
 
 
-def timed_command(args: list[str]) -> tuple[float, int]:
-    """Wall time [s] and peak tree memory [bytes] of a command."""
-    start = time.perf_counter()
+def children_cpu() -> float:
+    """CPU time [s] (user + system) of this process's finished descendants."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed_command(args: list[str]) -> tuple[float, float, int]:
+    """Wall time [s], CPU time of the whole tree [s] and peak tree memory [bytes] of a command."""
+    start, cpu = time.perf_counter(), children_cpu()
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     watched, peak, stop = psutil.Process(proc.pid), [0], threading.Event()
 
@@ -65,27 +72,27 @@ def timed_command(args: list[str]) -> tuple[float, int]:
     thread.join()
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(args)} failed: {err.strip()}")
-    return time.perf_counter() - start, peak[0]
+    return time.perf_counter() - start, children_cpu() - cpu, peak[0]
 
 
-def pure_simulation(n: int) -> tuple[float, int]:
-    """Seconds spent in ``run_batch`` for the study's trials (logs dropped), and the step count."""
+def pure_simulation(n: int) -> tuple[float, float, int]:
+    """Wall and CPU seconds spent in ``run_batch`` for the study's trials (logs dropped), and the steps."""
     settings, plan = Settings(), StudyPlan(Settings(), ("A", "B"), n, 2015)
     by_condition = {c: settings.with_condition(c) for c in CONDITIONS}
     scenarios = {name: load_scenario(name) for name in plan.scenarios}
     people = plan.participants()
     specs, threads = plan.specs(), cores()
-    spent = steps = 0
+    spent = cpu = steps = 0
     for start in range(0, len(specs), 4 * threads):
         batch = [
             Trial(by_condition[s.condition], people[s.participant_index], scenarios[s.scenario], plan.seed)
             for s in specs[start : start + 4 * threads]
         ]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         results = run_batch(batch, threads=threads)
-        spent += time.perf_counter() - t0
+        spent, cpu = spent + time.perf_counter() - t0, cpu + time.process_time() - c0
         steps += sum(r.meta["steps"] for r in results)
-    return spent, steps
+    return spent, cpu, steps
 
 
 def main() -> None:
@@ -94,14 +101,22 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="coopsteer-bench-") as tmp:
         default = [COOPSTEER, "study", "--out", f"{tmp}/default"]
         timed_command(default)
-        wall, _ = timed_command([*default[:-1], f"{tmp}/default2"])
-        print(f"default study (30 trials, figures, report), warm: {wall:.1f} s")
-        sim, steps = pure_simulation(n)
-        print(f"pure simulation of {6 * n} trials ({steps / 1e9:.2f} billion steps): {sim:.1f} s")
+        wall, cpu, _ = timed_command([*default[:-1], f"{tmp}/default2"])
+        print(f"default study (30 trials, figures, report), warm: {wall:.1f} s wall, {cpu:.1f} s CPU")
+        sim, sim_cpu, steps = pure_simulation(n)
+        print(
+            f"pure simulation of {6 * n} trials ({steps / 1e9:.2f} billion steps): "
+            f"{sim:.1f} s, {sim_cpu:.1f} s CPU"
+        )
         big = [COOPSTEER, "study", "--participants", str(n), "--logs", "none", "--yes", "--out", f"{tmp}/big"]
-        wall, peak = timed_command(big)
-        print(f"study --participants {n} --logs none: {wall:.1f} s, peak memory {peak / 1e9:.2f} GB")
-        print(f"ratio study / pure simulation: {wall / sim:.2f} (target <= 1.2)")
+        wall, cpu, peak = timed_command(big)
+        print(
+            f"study --participants {n} --logs none: {wall:.1f} s, {cpu:.1f} s CPU, "
+            f"peak memory {peak / 1e9:.2f} GB"
+        )
+        print(
+            f"ratio study / pure simulation: {wall / sim:.2f} wall, {cpu / sim_cpu:.2f} CPU (target <= 1.2)"
+        )
         print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 

@@ -72,3 +72,18 @@ def test_a_bad_chunk_and_an_unreachable_scheduler_are_refused():
     with pytest.raises(RunnerError, match="cannot reach the dask scheduler at 'tcp://127.0.0.1:1'"):
         with Runner(3, scheduler="tcp://127.0.0.1:1"):
             pass
+
+
+def test_a_log_the_metrics_would_refuse_gets_their_message():
+    import numpy as np
+
+    from coopsteer.analysis import MetricsError
+    from coopsteer.sim.log import LOG_DTYPE
+    from coopsteer.sim.run import TrialResult
+    from coopsteer.study.runner import trial_row
+
+    log = np.zeros(50, dtype=LOG_DTYPE)
+    log["t"] = np.arange(50) * 0.01
+    log["theta"][7] = np.nan  # a blown-up trial
+    with pytest.raises(MetricsError, match="theta"):
+        trial_row(_jobs()[0], TrialResult(log, {"completed": False, "collisions": 0}))

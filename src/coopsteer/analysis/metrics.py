@@ -258,6 +258,17 @@ def _extras(cols: dict[str, np.ndarray], seg: Segmentation, geom: LaneGeometry, 
 def trial_metrics(frame: pd.DataFrame, geom: LaneGeometry, params: MetricParams) -> dict[str, float]:
     """All metrics of one trial, as a dict in :data:`METRIC_UNITS` order (see :func:`metrics`)."""
     cols, dt = read_log(frame, REQUIRED_COLUMNS, OPTIONAL_COLUMNS)
+    return array_metrics(cols, dt, geom, params)
+
+
+def array_metrics(
+    cols: dict[str, np.ndarray], dt: float, geom: LaneGeometry, params: MetricParams
+) -> dict[str, float]:
+    """:func:`trial_metrics` on checked float64 arrays by column name and the sample step ``dt`` [s].
+
+    For callers whose arrays are valid by construction (the simulator's logs, scored in memory);
+    anything else goes through :func:`trial_metrics`, which checks the log first.
+    """
     seg = segment_arrays(cols["t"], cols["y"], cols["theta"], dt, geom, params.segment)
     lc = seg.lane_change
     row = {

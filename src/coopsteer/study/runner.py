@@ -34,10 +34,17 @@ from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from itertools import islice
 
+import numpy as np
 import pandas as pd
 
 from coopsteer.analysis._validate import lane_geometry
-from coopsteer.analysis.metrics import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, MetricParams, trial_metrics
+from coopsteer.analysis.metrics import (
+    OPTIONAL_COLUMNS,
+    REQUIRED_COLUMNS,
+    MetricParams,
+    array_metrics,
+    trial_metrics,
+)
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
 from coopsteer.errors import UserError
@@ -78,15 +85,28 @@ class TrialJob:
 #: The log columns the metrics read (the others are not copied out of the log array to score it).
 SCORED_COLUMNS = (*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS)
 
+#: The study's metric settings (the defaults, as for logs scored from files).
+METRIC_PARAMS = MetricParams()
+
 
 def trial_row(job: TrialJob, result: TrialResult) -> dict:
-    """The row of one trial: its labels, every metric (from the in-memory log) and its outcome."""
+    """The row of one trial: its labels, every metric (from the in-memory log) and its outcome.
+
+    The log's columns are scored as float64 arrays straight from the log array; a log that the
+    checks of :func:`coopsteer.analysis.metrics.trial_metrics` could refuse (fewer than two rows,
+    a non-finite required value) goes through them, so it gets their message.
+    """
     road = job.settings.road
-    frame = pd.DataFrame({name: result.log[name] for name in SCORED_COLUMNS})
     geometry = lane_geometry(road.lane_width_m, road.traffic_side)
+    cols = {name: result.log[name].astype(float) for name in SCORED_COLUMNS}
+    t = cols["t"]
+    if t.size >= 2 and all(np.isfinite(cols[name]).all() for name in REQUIRED_COLUMNS):
+        scores = array_metrics(cols, float((t[-1] - t[0]) / (t.size - 1)), geometry, METRIC_PARAMS)
+    else:
+        scores = trial_metrics(pd.DataFrame(cols), geometry, METRIC_PARAMS)
     return {
         **job.labels,
-        **trial_metrics(frame, geometry, MetricParams()),
+        **scores,
         "completed": result.meta["completed"],
         "collision_samples": result.meta["collisions"],
     }

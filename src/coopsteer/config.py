@@ -8,12 +8,13 @@ say so; the properties convert them to SI for the code.
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args, get_origin
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from coopsteer.errors import UserError
 
@@ -25,16 +26,41 @@ class ConfigError(UserError):
     """A settings file or value is wrong; the message says which field and what is allowed."""
 
 
-class _Frozen(BaseModel):
+class Frozen(BaseModel):
+    """Base of every settings table: frozen, unknown keys refused, values checked strictly.
+
+    Other packages derive their own settings tables from it (the real-time rig's, for one).
+    """
+
     model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, strict=True)
 
+    def with_values(self, values: dict[str, object]):
+        """A copy with some fields replaced by dotted key, validated like a file.
 
-class VehicleConfig(_Frozen):
+        Parameters
+        ----------
+        values : dict
+            ``{"estimator.window_s": 0.25, "sim.log_every": 5, ...}``. A key naming a driver
+            distribution (``"driver.wander_m"``) sets its mean; ``"driver.wander_m.sd"`` one
+            part. A whole float (``5.0``) given to an integer field is taken as the integer.
+
+        Returns
+        -------
+        Frozen
+            A new, validated tree of the same type; :class:`ConfigError` names a bad key or value.
+        """
+        data = self.model_dump()
+        for key, value in values.items():
+            _set_dotted(data, type(self), key, value)
+        return settings_from_dict(data, type(self))
+
+
+class VehicleConfig(Frozen):
     """Linear single-track vehicle (Section 5.1: E-Class sedan, 3.05 m wheelbase, 60 km/h)."""
 
     speed_kph: float = Field(60.0, gt=0, le=250, description="constant forward speed V [km/h]")
-    mass_kg: float = Field(1800.0, gt=0)
-    yaw_inertia_kgm2: float = Field(3800.0, gt=0)
+    mass_kg: float = Field(1800.0, gt=0, description="vehicle mass m")
+    yaw_inertia_kgm2: float = Field(3800.0, gt=0, description="yaw moment of inertia I_z")
     lf_m: float = Field(1.40, gt=0, description="CG to front axle")
     lr_m: float = Field(1.65, gt=0, description="CG to rear axle")
     cf_n_per_rad: float = Field(120e3, gt=0, description="front axle cornering stiffness")
@@ -55,22 +81,22 @@ class VehicleConfig(_Frozen):
         return self.lf_m + self.lr_m
 
 
-class SteeringConfig(_Frozen):
+class SteeringConfig(Frozen):
     """Steering wheel and the driver's arm, Eqs. 1-2."""
 
     wheel_inertia_kgm2: float = Field(0.05, gt=0, description="I_str")
     wheel_damping_nms_per_rad: float = Field(0.3, ge=0, description="b_str")
 
 
-class RoadConfig(_Frozen):
+class RoadConfig(Frozen):
     """Straight road with parallel lanes; lane 0 is the travel lane (centre y = 0)."""
 
-    lane_width_m: float = Field(3.0, gt=0, le=10)
-    n_lanes: int = Field(2, ge=1, le=6)
+    lane_width_m: float = Field(3.0, gt=0, le=10, description="width of every lane")
+    n_lanes: int = Field(2, ge=1, le=6, description="number of lanes; lane 1 is the overtaking lane")
     traffic_side: Literal["left", "right"] = Field("left", description="the side traffic keeps to")
 
 
-class EstimatorConfig(_Frozen):
+class EstimatorConfig(Frozen):
     """Pseudo-power and pseudo-work (Eqs. 3-8), Table 1 thresholds (Eqs. 9-10), sensor noise."""
 
     window_s: float = Field(0.5, gt=0, le=30, description="Delta T of Eqs. 6-8")
@@ -80,10 +106,10 @@ class EstimatorConfig(_Frozen):
     ydot_noise_mps: float = Field(0.0, ge=0, description="std of white noise on measured ydot")
 
 
-class AssistConfig(_Frozen):
+class AssistConfig(Frozen):
     """The lane-keeping assist (Eqs. 11-15)."""
 
-    condition: Condition = "gain_tuned"
+    condition: Condition = Field("gain_tuned", description="the assist of a single run (a study runs all)")
     k0_nm_per_m: float = Field(0.5, ge=0, le=50, description="K0 of Eq. 12")
     a: float = Field(10.0, gt=0, description="sigmoid slope of Eq. 12 [s/(N*m^2)]")
     b: float = Field(0.4, description="sigmoid offset of Eq. 12")
@@ -95,7 +121,7 @@ class AssistConfig(_Frozen):
     max_torque_nm: float = Field(3.0, gt=0, description="saturation of tau_das")
 
 
-class SimConfig(_Frozen):
+class SimConfig(Frozen):
     """Fixed-step integration and logging."""
 
     dt_s: float = Field(0.001, gt=0, le=0.02, description="fixed step (1 ms = the haptic loop)")
@@ -106,16 +132,18 @@ class SimConfig(_Frozen):
     )
 
 
-class Distribution(_Frozen):
+class Distribution(Frozen):
     """A truncated normal distribution of one driver parameter: mean, sd, and its bounds."""
 
-    mean: float
-    sd: float = Field(ge=0)
-    low: float
-    high: float
+    mean: float = Field(description="mean, before truncation")
+    sd: float = Field(ge=0, description="standard deviation, before truncation")
+    low: float = Field(description="lower bound")
+    high: float = Field(description="upper bound")
 
     @model_validator(mode="after")
     def _ordered(self) -> Distribution:
+        if self.low > self.high:
+            raise ValueError(f"low = {self.low} is above high = {self.high}; give low <= high")
         if not self.low <= self.mean <= self.high:
             raise ValueError(
                 f"needs low <= mean <= high, got {self.low}, {self.mean}, {self.high} "
@@ -128,11 +156,48 @@ def _dist(mean: float, sd: float, low: float, high: float):
     return Field(default_factory=lambda: Distribution(mean=mean, sd=sd, low=low, high=high))
 
 
-class DriverPopulationConfig(_Frozen):
+#: Default correlations of the Gaussian copula over the driver parameters (``docs/driver-model.md``):
+#: a brisk driver has short lane changes, a high steering gain and a stiff arm; perception and
+#: muscle delays go together; so do wander and tolerance, and the two overtaking thresholds.
+DEFAULT_CORRELATION: dict[str, dict[str, float]] = {
+    "delay_s": {"activation_s": 0.3},
+    "steer_gain": {"k_arm_nm_per_rad": 0.3, "lc_stiffening": 0.2, "lc_duration_s": -0.4},
+    "wander_m": {"tolerance_m": 0.4},
+    "k_arm_nm_per_rad": {"lc_stiffening": 0.3, "lc_duration_s": -0.3},
+    "lc_stiffening": {"lc_duration_s": -0.3},
+    "start_gap_m": {"start_ttc_s": 0.5},
+    "return_gap_m": {"ahead_clear_m": 0.3},
+}
+
+
+def _merge_correlation(names: list[str], base: dict, given: dict) -> dict:
+    """``given`` pairs over ``base``, each pair stored once under the parameter that comes first."""
+    order = {n: i for i, n in enumerate(names)}
+    out = {a: dict(row) for a, row in base.items()}
+    seen: dict[tuple[str, str], float] = {}
+    for a, row in given.items():
+        if not isinstance(row, dict):
+            return given  # let validation name the wrong type
+        for b, r in row.items():
+            first, second = sorted((a, b), key=lambda n: order.get(n, -1))
+            if seen.get((first, second), r) != r:
+                raise ValueError(
+                    f"correlation of {first} and {second} is given twice ({seen[first, second]}, {r})"
+                )
+            seen[first, second] = r
+            out.setdefault(first, {})[second] = r
+    return out
+
+
+class DriverPopulationConfig(Frozen):
     """Distributions of the virtual participants' parameters (``docs/driver-model.md``).
 
     The defaults are the Scenario A calibration of ``docs/calibration.md``. A table may give only
-    some of ``mean, sd, low, high``; the others keep their defaults.
+    some of ``mean, sd, low, high``; the others keep their defaults. ``copula = "gaussian"`` (the
+    default) draws the parameters jointly through a Gaussian copula with the pairwise
+    ``correlation`` (merged over :data:`DEFAULT_CORRELATION`; a pair set to 0 is independent);
+    ``copula = "independent"`` ignores the correlations and gives the independent draw of
+    coopsteer 0.1 exactly.
     """
 
     @model_validator(mode="before")
@@ -141,36 +206,85 @@ class DriverPopulationConfig(_Frozen):
         if not isinstance(data, dict):
             return data
         filled = dict(data)
+        names = cls.parameter_names()
         for name, value in data.items():
-            if name in cls.model_fields and isinstance(value, dict):
+            if name in names and isinstance(value, dict):
                 default = cls.model_fields[name].get_default(call_default_factory=True)
                 filled[name] = {**default.model_dump(), **value}
+        if isinstance(data.get("correlation"), dict):
+            filled["correlation"] = _merge_correlation(names, DEFAULT_CORRELATION, data["correlation"])
         return filled
 
+    @classmethod
+    def parameter_names(cls) -> list[str]:
+        """The distributed parameters, in the order of the settings (and of the participant record)."""
+        return [n for n, f in cls.model_fields.items() if f.annotation is Distribution]
+
     preview_s: Distribution = _dist(1.2, 0.1, 0.8, 2.0)
-    delay_s: Distribution = _dist(0.2, 0.02, 0.1, 0.35)
+    delay_s: Distribution = _dist(0.2, 0.04, 0.1, 0.35)
     steer_gain: Distribution = _dist(0.6, 0.1, 0.2, 1.2)
     ff_gain: Distribution = _dist(1.0, 0.05, 0.0, 1.5)
     integral_s: Distribution = _dist(15.0, 3.0, 3.0, 60.0)
     wander_m: Distribution = _dist(0.25, 0.08, 0.0, 0.8)
     tolerance_m: Distribution = _dist(0.3, 0.1, 0.0, 1.0)
     wander_tau_s: Distribution = _dist(4.0, 1.0, 1.0, 10.0)
-    activation_s: Distribution = _dist(0.1, 0.01, 0.05, 0.2)
+    activation_s: Distribution = _dist(0.1, 0.02, 0.05, 0.2)
     k_arm_nm_per_rad: Distribution = _dist(4.0, 1.0, 1.0, 15.0)
-    lc_stiffening: Distribution = _dist(8.0, 1.5, 1.0, 20.0)
+    lc_stiffening: Distribution = _dist(8.0, 2.0, 1.0, 20.0)
     sat_comp: Distribution = _dist(0.9, 0.1, 0.3, 1.3)
-    motor_noise_nm: Distribution = _dist(0.2, 0.06, 0.0, 0.6)
+    motor_noise_nm: Distribution = _dist(0.2, 0.1, 0.0, 0.6)
     motor_noise_tau_s: Distribution = _dist(0.15, 0.0, 0.15, 0.15)
     arm_inertia_kgm2: Distribution = _dist(0.06, 0.01, 0.01, 0.2)
     arm_damping_nms_per_rad: Distribution = _dist(0.5, 0.1, 0.05, 2.0)
-    lc_duration_s: Distribution = _dist(4.0, 0.35, 3.0, 7.0)
+    lc_duration_s: Distribution = _dist(4.0, 0.5, 3.0, 7.0)
     start_gap_m: Distribution = _dist(45.0, 8.0, 20.0, 75.0)
     start_ttc_s: Distribution = _dist(7.0, 1.0, 3.0, 15.0)
     return_gap_m: Distribution = _dist(20.0, 5.0, 8.0, 40.0)
     ahead_clear_m: Distribution = _dist(60.0, 5.0, 30.0, 80.0)
+    copula: Literal["gaussian", "independent"] = Field(
+        "gaussian", description="joint draw of the parameters: Gaussian copula or independent"
+    )
+    correlation: dict[str, dict[str, float]] = Field(
+        default_factory=lambda: {a: dict(row) for a, row in DEFAULT_CORRELATION.items()},
+        description="pairwise correlations of the Gaussian copula, [driver.correlation.<a>] <b> = r",
+    )
+
+    @field_validator("correlation")
+    @classmethod
+    def _positive_definite(cls, correlation: dict) -> dict:
+        names = cls.parameter_names()
+        for a, row in correlation.items():
+            for b, r in row.items():
+                bad = next((n for n in (a, b) if n not in names), None)
+                if bad is not None:
+                    raise ValueError(f"{bad!r} is not a driver parameter")
+                if a == b or not -1.0 < r < 1.0:
+                    raise ValueError(f"the pair {a}, {b} = {r} needs two parameters and -1 < r < 1")
+        smallest = float(np.linalg.eigvalsh(correlation_matrix(correlation, names)).min())
+        if smallest <= 1e-9:
+            raise ValueError(
+                f"the correlation matrix is not positive definite (smallest eigenvalue {smallest:.3g}); "
+                "lower some correlations"
+            )
+        return correlation
+
+    def correlation_matrix(self, names: list[str]) -> np.ndarray:
+        """The copula's correlation matrix over ``names`` (identity where no pair is given)."""
+        return correlation_matrix(self.correlation, names)
 
 
-class Settings(_Frozen):
+def correlation_matrix(correlation: dict[str, dict[str, float]], names: list[str]) -> np.ndarray:
+    """Symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal."""
+    index = {n: i for i, n in enumerate(names)}
+    c = np.eye(len(names))
+    for a, row in correlation.items():
+        for b, r in row.items():
+            if a in index and b in index:
+                c[index[a], index[b]] = c[index[b], index[a]] = r
+    return c
+
+
+class Settings(Frozen):
     """The whole tree of settings of one trial or study."""
 
     vehicle: VehicleConfig = VehicleConfig()
@@ -191,14 +305,53 @@ class Settings(_Frozen):
         return self
 
     def with_condition(self, condition: str) -> Settings:
-        """These settings with the assist condition replaced (validated like any other value)."""
-        data = self.model_dump()
-        data["assist"]["condition"] = condition
-        return settings_from_dict(data)
+        """These settings with ``assist.condition`` replaced (see :meth:`Frozen.with_values`)."""
+        return self.with_values({"assist.condition": condition})
 
 
-def _describe(err: ValidationError) -> str:
-    """One line naming the first failing field, its value and the constraint."""
+def _set_dotted(data: dict, model: type[BaseModel], key: str, value) -> None:
+    """Set ``key`` (``"table.field"``) in the dumped ``data`` of ``model``; ConfigError if no such key."""
+    *tables, last = key.split(".")
+    node = data
+    for part in tables:
+        node, model = node.get(part) if isinstance(node, dict) else None, _submodel(model, part)
+    if not isinstance(node, dict) or last not in node:
+        raise ConfigError(f"'{key}' is not a setting; run 'coopsteer settings' to see every key")
+    target = _submodel(model, last)
+    if target is Distribution:
+        node[last]["mean"] = value
+    elif target is not None:
+        raise ConfigError(f"'{key}' is a table; set one of its fields, e.g. '{key}.{next(iter(node[last]))}'")
+    elif _field_type(model, last) is int and isinstance(value, float) and value.is_integer():
+        node[last] = int(value)
+    else:
+        node[last] = value
+
+
+def _field_type(model, name: str):
+    info = model.model_fields.get(name) if isinstance(model, type) and issubclass(model, BaseModel) else None
+    return info.annotation if info is not None else None
+
+
+def _submodel(model, name: str):
+    """The settings table type of field ``name`` of ``model``, or None if it is a plain value."""
+    kind = _field_type(model, name)
+    return kind if isinstance(kind, type) and issubclass(kind, BaseModel) else None
+
+
+def describe_error(err: ValidationError) -> str:
+    """Describe a pydantic validation error in one line: the first failing field, its value, the rule.
+
+    Parameters
+    ----------
+    err : pydantic.ValidationError
+        The error.
+
+    Returns
+    -------
+    str
+        E.g. ``setting 'sim.dt_s' = -1 is invalid: ... (allowed: gt 0, le 0.02)``.
+    """
     first = err.errors()[0]
     where = ".".join(str(p) for p in first["loc"]) or "settings"
     value = first.get("input")
@@ -215,27 +368,266 @@ def _describe(err: ValidationError) -> str:
 
 
 def check_seed(seed) -> int:
-    """``seed`` if it is a whole number >= 0 (what NumPy's seed sequences take), else ConfigError."""
+    """Check a seed: a whole number >= 0, what NumPy's seed sequences take.
+
+    Parameters
+    ----------
+    seed : int
+        The seed to check.
+
+    Returns
+    -------
+    int
+        The seed; :class:`ConfigError` if it is not a whole number 0 or more.
+    """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigError(f"seed {seed!r} is invalid: use a whole number 0 or more")
     return int(seed)
 
 
 def settings_from_dict(data: dict, model: type[BaseModel] = Settings):
-    """Validate a nested dict into a settings model, raising :class:`ConfigError` on failure."""
+    """Validate a nested dict into a settings model.
+
+    Parameters
+    ----------
+    data : dict
+        Tables and values, as read from TOML.
+    model : type of pydantic.BaseModel
+        The settings tree to validate into (default :class:`Settings`).
+
+    Returns
+    -------
+    pydantic.BaseModel
+        The validated tree; :class:`ConfigError` (one line, see :func:`describe_error`) otherwise.
+    """
     try:
         return model.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(_describe(err)) from None
+        raise ConfigError(describe_error(err)) from None
+
+
+def read_toml(path: str | Path, what: str = "settings file") -> dict:
+    """Read the table of a TOML file, refusing a missing file, a folder, non-UTF-8 or invalid TOML.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    what : str
+        What the file is, for the message (``"settings file"``, ``"rig file"``).
+
+    Returns
+    -------
+    dict
+        The parsed table; :class:`ConfigError` naming the file otherwise.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{what} {path} is a folder; pass the path to a .toml file")
+    if not path.is_file():
+        raise ConfigError(f"{what} {path} does not exist; pass the path to a .toml file")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"{what} {path} is not UTF-8 text; save it as UTF-8 TOML") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
 
 
 def load_config(path: str | Path) -> Settings:
-    """Read a TOML settings file; every table is optional, every key is checked."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"settings file {path} does not exist; pass the path to a .toml file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"settings file {path} is not valid TOML: {exc}") from None
-    return settings_from_dict(data)
+    """Read a TOML settings file; every table is optional, every key is checked.
+
+    Parameters
+    ----------
+    path : str or Path
+        The settings file.
+
+    Returns
+    -------
+    Settings
+        The validated settings; :class:`ConfigError` names a bad file, key or value.
+    """
+    return settings_from_dict(read_toml(path))
+
+
+#: Unit of a field, read from the end of its name (names carry their units, as the log's columns do).
+NAME_UNITS = (
+    ("_rad_per_s", "rad/s"),
+    ("_nm_per_s", "N*m/s"),
+    ("_nms_per_rad", "N*m*s/rad"),
+    ("_n_per_rad", "N/rad"),
+    ("_nm_per_rad", "N*m/rad"),
+    ("_nm_per_m", "N*m/m"),
+    ("_kgm2", "kg*m^2"),
+    ("_kph", "km/h"),
+    ("_mps", "m/s"),
+    ("_hz", "Hz"),
+    ("_kg", "kg"),
+    ("_nm", "N*m"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_ms", "ms"),
+    ("_us", "us"),
+    ("_m", "m"),
+    ("_s", "s"),
+)
+_BOUNDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+
+
+def unit_of(name: str) -> str:
+    """Read the unit a field's name ends in (``"speed_kph"`` -> ``"km/h"``).
+
+    Parameters
+    ----------
+    name : str
+        A field name.
+
+    Returns
+    -------
+    str
+        The unit, or ``""`` if the name carries none.
+    """
+    return next((unit for suffix, unit in NAME_UNITS if name.endswith(suffix)), "")
+
+
+def _allowed(info) -> str:
+    """The range or choices of a field, e.g. ``"> 0, <= 250"`` or ``"one of linear, saturating"``."""
+    if get_origin(info.annotation) is Literal:
+        return "one of " + ", ".join(str(c) for c in get_args(info.annotation))
+    parts = [f"{sign} {getattr(m, key)}" for m in info.metadata for key, sign in _BOUNDS if hasattr(m, key)]
+    return ", ".join(parts)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, BaseModel):
+        value = value.model_dump()
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    return repr(value)
+
+
+def _field_comment(name: str, info, default) -> str:
+    words = [info.description or ""]
+    unit = unit_of(name)
+    if unit and f"[{unit}]" not in words[0]:
+        words.append(f"[{unit}]")
+    allowed = _allowed(info)
+    if allowed:
+        words.append(f"({allowed})")
+    if not isinstance(default, BaseModel):
+        words.append("unset by default" if default is None else f"default {_toml_value(default)}")
+    return "# " + " ".join(w for w in words if w)
+
+
+def _table_lines(model: BaseModel, default: BaseModel, path: str) -> list[str]:
+    """The TOML lines of one settings table (``default``: the same table with its defaults)."""
+    doc = (type(model).__doc__ or "").strip().splitlines()
+    lines = [f"\n[{path}]", f"# {doc[0]}" if doc else ""]
+    if isinstance(model, DriverPopulationConfig):
+        lines.append(
+            "# Each parameter: a truncated normal { mean, sd, low, high } (mean and sd before truncation)."
+        )
+    below = []
+    for name, info in type(model).model_fields.items():
+        value, base = getattr(model, name), getattr(default, name)
+        if isinstance(value, BaseModel) and not isinstance(value, Distribution):
+            below += _table_lines(value, base, f"{path}.{name}")
+            continue
+        comment = _field_comment(name, info, base)
+        if isinstance(value, Distribution):
+            comment += f" default {_toml_value(base)}"
+        unset = f"# {name} =  (unset)" if value is None else f"{name} = {_toml_value(value)}"
+        lines += [comment, unset]
+    return [line for line in lines if line] + below
+
+
+def settings_toml(settings: BaseModel | None = None) -> str:
+    """The whole settings tree as an annotated TOML file: every key, its unit, range and default.
+
+    Parameters
+    ----------
+    settings : pydantic.BaseModel, optional
+        A settings tree (default :class:`Settings` with its defaults); its values are written.
+
+    Returns
+    -------
+    str
+        TOML that :func:`load_config` reads back to the same settings.
+    """
+    settings = Settings() if settings is None else settings
+    lines = [
+        f"# {type(settings).__name__}: every setting, its unit, allowed range and default.",
+        "# Copy this file, keep the keys you change, and pass it with --config (unknown keys are refused).",
+    ]
+    default = type(settings)()
+    for name in type(settings).model_fields:
+        lines += _table_lines(getattr(settings, name), getattr(default, name), name)
+    return "\n".join(lines) + "\n"
+
+
+def flatten(data: dict, prefix: str = "") -> dict[str, object]:
+    """Flatten a nested settings dump by dotted key: ``{"a": {"b": 1}}`` -> ``{"a.b": 1}``.
+
+    Parameters
+    ----------
+    data : dict
+        A nested dict (a settings dump).
+    prefix : str
+        Prepended to every key.
+
+    Returns
+    -------
+    dict
+        The leaves by dotted key.
+    """
+    out = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        out |= flatten(value, f"{name}.") if isinstance(value, dict) else {name: value}
+    return out
+
+
+def changed_settings(dumped: dict, skip: tuple[str, ...] = ()) -> list[tuple[str, object, object]]:
+    """List the settings in a JSON dump that differ from their defaults.
+
+    Parameters
+    ----------
+    dumped : dict
+        ``Settings.model_dump(mode="json")``, e.g. a manifest's ``settings``.
+    skip : tuple of str
+        Dotted keys to leave out (``"assist.condition"`` for a study, which runs them all).
+
+    Returns
+    -------
+    list of tuple
+        ``(key, value, default)`` per changed setting, in the tree's order.
+    """
+    default = flatten(Settings().model_dump(mode="json"))
+    return [
+        (k, v, default.get(k)) for k, v in flatten(dumped).items() if k not in skip and default.get(k) != v
+    ]
+
+
+def settings_markdown() -> str:
+    """Write ``docs/settings.md``: the annotated TOML of :func:`settings_toml` inside a short page.
+
+    Returns
+    -------
+    str
+        The Markdown page.
+    """
+    return (
+        "# Settings reference\n\n"
+        "<!-- Generated by `coopsteer settings --markdown > docs/settings.md`; do not edit by hand. -->\n\n"
+        "Every setting of the model, the assist, the driver population and the run, as the TOML file\n"
+        "`coopsteer settings` prints: each key with its meaning, unit, allowed range and default. Copy the\n"
+        "keys you change into a file and pass it with `--config my.toml`; every table is optional and an\n"
+        "unknown key or a value out of range is refused with a one-line message naming it. One field can\n"
+        'also be set from Python: `Settings().with_values({"estimator.window_s": 0.25})`. The real-time\n'
+        "rig has its own file (`coopsteer settings --rig`, `docs/realtime.md`).\n\n"
+        "```toml\n" + settings_toml() + "```\n"
+    )

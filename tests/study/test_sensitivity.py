@@ -13,7 +13,6 @@ from coopsteer.study.sensitivity import (
     parse_range,
     run_sensitivity,
     sample_points,
-    with_values,
 )
 
 
@@ -48,8 +47,6 @@ def test_points_fill_the_ranges_and_zero_samples_are_refused():
     for bad in (0, 3, -4):
         with pytest.raises(ConfigError, match="power of two"):
             sample_points(ranges, bad, seed=1)
-    s = with_values(Settings(), {"assist.b": 0.3, "driver.lc_duration_s": 5.0})
-    assert s.assist.b == 0.3 and s.driver.lc_duration_s.mean == 5.0
 
 
 def test_a_small_analysis_writes_its_indices_and_resumes_without_simulating_again(tmp_path, monkeypatch):

@@ -7,13 +7,12 @@ TOML file (``coopsteer drive --rig rig.toml``), every table optional, every key 
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Literal
 
 from pydantic import Field
 
-from coopsteer.config import ConfigError, _Frozen, settings_from_dict
+from coopsteer.config import ConfigError, Frozen, read_toml, settings_from_dict
 
 #: Safe defaults per device: (largest motor torque [N*m], largest torque rate [N*m/s]).
 #: A consumer wheel's motor gives 2-3 N*m; a rig's servo more, so its limit is a setting.
@@ -29,7 +28,7 @@ TORQUE_CEILING_NM = 20.0
 RATE_CEILING_NM_PER_S = 2000.0
 
 
-class LoopConfig(_Frozen):
+class LoopConfig(Frozen):
     """The haptic loop's clock and supervision (its period is ``sim.dt_s`` of the model settings)."""
 
     frame_rate_hz: float = Field(60.0, ge=10, le=240, description="picture rate")
@@ -45,9 +44,12 @@ class LoopConfig(_Frozen):
     switch_interval_us: float = Field(
         100.0, ge=10, le=5000, description="Python thread switch interval while driving"
     )
+    floor_s: float = Field(
+        3.0, ge=0, le=120, description="run the bare clock this long before a session (0: skip)"
+    )
 
 
-class SafetyConfig(_Frozen):
+class SafetyConfig(Frozen):
     """Limits on the commanded motor torque; unset fields take the device's safe default."""
 
     max_torque_nm: float | None = Field(None, gt=0, le=TORQUE_CEILING_NM, description="|tau_motor| limit")
@@ -64,7 +66,7 @@ class SafetyConfig(_Frozen):
         )
 
 
-class SdlWheelConfig(_Frozen):
+class SdlWheelConfig(Frozen):
     """A force-feedback wheel through SDL2: axis scaling, force scaling, and its identified dynamics."""
 
     index: int = Field(0, ge=0, description="SDL joystick index of the wheel")
@@ -78,6 +80,9 @@ class SdlWheelConfig(_Frozen):
     damping_nms_per_rad: float = Field(0.05, ge=0, le=20, description="b of the wheel")
     coulomb_nm: float = Field(0.0, ge=0, le=5, description="dry friction of the wheel's drive")
     command_delay_ms: float = Field(0.0, ge=0, le=20, description="latency from command to torque")
+    effect_rate_hz: float = Field(
+        250.0, ge=10, le=1000, description="constant-force updates per second at most (latest level held)"
+    )
     hand_torque_noise: float = Field(
         1.0, gt=0, le=1e4, description="observer: random-walk intensity of tau_c [N*m/sqrt(s)]"
     )
@@ -85,7 +90,7 @@ class SdlWheelConfig(_Frozen):
     calibrated: bool = Field(False, description="set by `coopsteer wheel calibrate`")
 
 
-class CanRigConfig(_Frozen):
+class CanRigConfig(Frozen):
     """A rig with an angle encoder, a torque sensor and a servo on CAN (layout in docs/realtime.md)."""
 
     interface: str = Field(
@@ -103,7 +108,7 @@ class CanRigConfig(_Frozen):
     motor_sign: Literal[-1, 1] = 1
 
 
-class KeyboardConfig(_Frozen):
+class KeyboardConfig(Frozen):
     """Keyboard or mouse: the person commands a hand torque; the wheel is simulated."""
 
     key_torque_nm: float = Field(1.2, gt=0, le=10, description="hand torque while an arrow key is held")
@@ -111,7 +116,7 @@ class KeyboardConfig(_Frozen):
     mouse_torque_nm: float = Field(2.5, gt=0, le=10, description="hand torque at the window's edge")
 
 
-class ViewConfig(_Frozen):
+class ViewConfig(Frozen):
     """The driver's-eye view."""
 
     width: int = Field(1280, ge=160, le=7680)
@@ -131,7 +136,7 @@ class ViewConfig(_Frozen):
     overlay: bool = Field(True, description="experimenter overlay shown at start (H toggles it)")
 
 
-class ProtocolConfig(_Frozen):
+class ProtocolConfig(Frozen):
     """The session (Section 5.2, Experimental procedure)."""
 
     familiarisation_s: float = Field(
@@ -143,7 +148,17 @@ class ProtocolConfig(_Frozen):
     max_practice_drives: int = Field(3, ge=0, le=50, description="at most this many practice drives")
 
 
-class RigConfig(_Frozen):
+class QuestionnaireConfig(Frozen):
+    """Questionnaires after each measured drive, answered in the driver's view."""
+
+    enabled: bool = Field(True, description="ask NASA-TLX and Van der Laan after each measured drive")
+    left_button: int = Field(4, ge=0, le=63, description="wheel button that moves the mark left")
+    right_button: int = Field(5, ge=0, le=63, description="wheel button that moves the mark right")
+    confirm_button: int = Field(0, ge=0, le=63, description="wheel button that confirms an answer")
+    back_button: int = Field(1, ge=0, le=63, description="wheel button that goes back one question")
+
+
+class RigConfig(Frozen):
     """The whole real-time settings tree."""
 
     loop: LoopConfig = LoopConfig()
@@ -153,6 +168,7 @@ class RigConfig(_Frozen):
     keyboard: KeyboardConfig = KeyboardConfig()
     view: ViewConfig = ViewConfig()
     protocol: ProtocolConfig = ProtocolConfig()
+    questionnaire: QuestionnaireConfig = QuestionnaireConfig()
 
 
 def rig_from_dict(data: dict) -> RigConfig:
@@ -169,10 +185,7 @@ def load_rig(path: str | Path | None) -> RigConfig:
         raise ConfigError(
             f"rig file {path} does not exist; pass the path to a rig .toml file (see docs/realtime.md)"
         )
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"rig file {path} is not valid TOML: {exc}") from None
+    data = read_toml(path, "rig file")
     try:
         return rig_from_dict(data)
     except ConfigError as exc:
@@ -180,8 +193,16 @@ def load_rig(path: str | Path | None) -> RigConfig:
 
 
 def with_updates(rig: RigConfig, **tables: dict) -> RigConfig:
-    """``rig`` with some fields of some tables replaced, validated again."""
-    data = rig.model_dump()
-    for table, values in tables.items():
-        data[table].update({k: v for k, v in values.items() if v is not None})
-    return rig_from_dict(data)
+    """``rig`` with the given (not None) fields of some tables replaced (:meth:`Frozen.with_values`)."""
+    return rig.with_values(
+        {f"{t}.{k}": v for t, vals in tables.items() for k, v in vals.items() if v is not None}
+    )
+
+
+class ParticipantInfo(Frozen):
+    """What a lab records about a participant (in the session manifest only, never in file names)."""
+
+    age_band: Literal["18-24", "25-34", "35-44", "45-54", "55-64", "65+"] | None = None
+    licence_years: int | None = Field(None, ge=0, le=80, description="years since the driving licence")
+    handedness: Literal["left", "right", "ambidextrous"] | None = None
+    consent: bool = Field(False, description="informed consent given and signed")

@@ -15,8 +15,8 @@ dask.distributed cluster); the rows are the same in every case.
 
 from __future__ import annotations
 
-import json
 import os
+import re
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -27,11 +27,20 @@ import pandas as pd
 from coopsteer import __version__
 from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed, settings_from_dict
 from coopsteer.driver.population import Participant, sample
+from coopsteer.results import (
+    LOGS,
+    MANIFEST,
+    RUN_KEYS,
+    check_folder,
+    provenance,
+    read_manifest,
+    write_json_atomic,
+)
 from coopsteer.scenario.traffic import Scenario, load_scenario
+from coopsteer.sim.run import Trial, TrialResult, run_trial
 from coopsteer.study.design import TrialSpec, design
 from coopsteer.study.runner import Runner, TrialJob, track
 
-MANIFEST = "manifest.json"
 METRICS = "metrics.parquet"
 
 #: What ``logs`` keeps: every trial's log, those of the participants in Figs. 5-6, or none.
@@ -45,6 +54,38 @@ ALL_LOGS_UP_TO = 60
 
 #: Seconds between two rewrites of ``metrics.parquet`` while trials finish.
 SAVE_EVERY_S = 1.0
+
+
+_SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+def check_scenario(settings: Settings, scenario: Scenario, source: str) -> None:
+    """Refuse a scenario a study cannot use with these settings (ConfigError naming the fix).
+
+    Its name must be usable in file names and tables, and a road of one lane cannot hold a
+    scenario whose slower vehicles ahead in the travel lane must be overtaken.
+
+    Parameters
+    ----------
+    settings : Settings
+        The study's settings (road and speed).
+    scenario : Scenario
+        The scenario.
+    source : str
+        What the user gave (a name or a path), for the message.
+    """
+    if not _SAFE_NAME.match(scenario.name):
+        raise ConfigError(
+            f"scenario {source}: name {scenario.name!r} must be letters, digits, '_', '.' or '-' "
+            '(it names the log files and the tables); set name = "..." in the file'
+        )
+    host_mps = settings.vehicle.speed_mps
+    blocking = [v.id for v in scenario.vehicle if v.lane == 0 and v.x_m > 0 and v.speed_kph / 3.6 < host_mps]
+    if settings.road.n_lanes < 2 and blocking:
+        raise ConfigError(
+            f"road.n_lanes = 1 leaves no lane to overtake the slower vehicles of scenario "
+            f"'{scenario.name}' ({', '.join(blocking[:3])}...); use road.n_lanes = 2 or more"
+        )
 
 
 @dataclass(frozen=True)
@@ -63,21 +104,41 @@ class StudyPlan:
             raise ConfigError(f"a study needs at least one participant, not {self.n_participants}")
         if not self.scenarios:
             raise ConfigError("a study needs at least one scenario")
-        for name in self.scenarios:
-            load_scenario(name)
+        seen: dict[str, str] = {}
+        for source in self.scenarios:
+            scenario = load_scenario(source)
+            check_scenario(self.settings, scenario, source)
+            if scenario.name in seen:
+                raise ConfigError(
+                    f"scenarios {seen[scenario.name]} and {source} are both named '{scenario.name}'; "
+                    'give each scenario once, and a copied scenario file its own name = "..."'
+                )
+            seen[scenario.name] = source
+
+    def scenario_names(self) -> tuple[str, ...]:
+        """The scenarios' own names (a file's ``name``), in the order given."""
+        return tuple(self.loaded)
+
+    @cached_property
+    def loaded(self) -> dict[str, Scenario]:
+        """The scenarios by their own names, loaded once."""
+        return {s.name: s for s in map(load_scenario, self.scenarios)}
 
     @cached_property
     def people(self) -> tuple[Participant, ...]:
+        """The participants, drawn once."""
         return tuple(sample(self.n_participants, self.seed, self.settings.driver))
 
     def participants(self) -> list[Participant]:
+        """The participants (participant *i* is the same for every study size)."""
         return list(self.people)
 
     def specs(self) -> list[TrialSpec]:
         """Every trial of the design, in driving order."""
-        return design(self.scenarios, [p.id for p in self.people], self.seed)
+        return design(self.scenario_names(), [p.id for p in self.people], self.seed)
 
     def manifest(self) -> dict:
+        """The study's description as its manifest holds it."""
         return {
             "version": __version__,
             "seed": self.seed,
@@ -88,13 +149,69 @@ class StudyPlan:
         }
 
 
+def simulate_one(
+    settings: Settings, scenario: str | Path, condition: str, participant: int, seed: int
+) -> TrialResult:
+    """Simulate one trial: participant number ``participant`` (1-based) of the population of ``seed``.
+
+    Parameters
+    ----------
+    settings : Settings
+        The settings; ``condition`` replaces their ``assist.condition``.
+    scenario : str or Path
+        ``"A"``, ``"B"`` or a scenario file.
+    condition : str
+        ``"none"``, ``"gain_tuned"`` or ``"tlc"``.
+    participant : int
+        Which participant of the sampled population drives, from 1.
+    seed : int
+        Seed of the population and of the trial's noise.
+
+    Returns
+    -------
+    TrialResult
+        The log and its metadata (``.save()``, ``.plot()``, ``.to_pandas()``).
+    """
+    if isinstance(participant, bool) or not isinstance(participant, int) or participant < 1:
+        raise ConfigError(f"participant {participant!r} must be a whole number 1 or more")
+    settings = settings.with_condition(condition)
+    scen = load_scenario(scenario)
+    check_scenario(settings, scen, str(scenario))
+    person = sample(participant, check_seed(seed), settings.driver)[participant - 1]
+    return run_trial(Trial(settings, person, scen, seed))
+
+
 def default_logs(n_trials: int) -> str:
-    """The ``logs`` policy when none is given: ``all`` up to :data:`ALL_LOGS_UP_TO` trials, else ``first``."""
+    """Choose the ``logs`` policy when none is given.
+
+    Parameters
+    ----------
+    n_trials : int
+        Trials in the study.
+
+    Returns
+    -------
+    str
+        ``"all"`` up to :data:`ALL_LOGS_UP_TO` trials, else ``"first"``.
+    """
     return "all" if n_trials <= ALL_LOGS_UP_TO else "first"
 
 
 def check_logs(logs: str | None, n_trials: int) -> str:
-    """The ``logs`` policy to use (``None``: :func:`default_logs`); ConfigError if it is none of them."""
+    """Check a ``logs`` policy (ConfigError if it is none of :data:`LOG_POLICIES`).
+
+    Parameters
+    ----------
+    logs : str or None
+        The policy asked for; None for :func:`default_logs`.
+    n_trials : int
+        Trials in the study.
+
+    Returns
+    -------
+    str
+        The policy to use.
+    """
     logs = logs or default_logs(n_trials)
     if logs not in LOG_POLICIES:
         raise ConfigError(f"--logs {logs!r} is not a policy; use one of {', '.join(LOG_POLICIES)}")
@@ -102,27 +219,27 @@ def check_logs(logs: str | None, n_trials: int) -> str:
 
 
 def _comparable(manifest: dict) -> dict:
-    return {k: v for k, v in manifest.items() if k not in ("version", "design", "status", "logs")}
+    return {k: v for k, v in manifest.items() if k not in (*RUN_KEYS, "logs")}
 
 
-def read_manifest(folder: Path) -> dict | None:
-    """The manifest of a study or session folder, or None if it has none (ConfigError if unreadable)."""
-    path = folder / MANIFEST
-    if not path.exists():
-        return None
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:
-        raise ConfigError(f"{path} is not valid JSON; use another --out folder or remove it") from None
+def check_study(out: Path, plan: StudyPlan, extending: bool = False) -> dict | None:
+    """Refuse ``out`` unless it is new or holds this study; nothing is written.
 
+    Parameters
+    ----------
+    out : Path
+        The study folder.
+    plan : StudyPlan
+        The study.
+    extending : bool
+        Accept a folder holding the study of this plan's first participants
+        (:func:`extend_plan`).
 
-def check_folder(out: Path, plan: StudyPlan, extending: bool = False) -> dict | None:
-    """Refuse ``out`` unless it is new or holds this study (or, ``extending``, its first participants).
-
-    Writes nothing. Returns the old manifest, or None for a new folder.
+    Returns
+    -------
+    dict or None
+        The folder's manifest, or None for a new folder; ConfigError for another study.
     """
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file, not a folder; give a folder for the study")
     old = read_manifest(out)
     if old is None:
         if extending:
@@ -141,14 +258,42 @@ def check_folder(out: Path, plan: StudyPlan, extending: bool = False) -> dict | 
 
 
 def prepare_folder(out: Path, plan: StudyPlan, extending: bool = False) -> dict:
-    """Check ``out`` (:func:`check_folder`), create it with its ``logs/``; return the new manifest."""
-    check_folder(out, plan, extending)
-    (out / "logs").mkdir(parents=True, exist_ok=True)
+    """Check ``out`` (:func:`check_study`) and make its ``logs/``.
+
+    Parameters
+    ----------
+    out : Path
+        The study folder.
+    plan : StudyPlan
+        The study.
+    extending : bool
+        See :func:`check_study`.
+
+    Returns
+    -------
+    dict
+        The study's manifest.
+    """
+    check_study(out, plan, extending)
+    (out / LOGS).mkdir(parents=True, exist_ok=True)
     return plan.manifest()
 
 
 def extend_plan(out: str | Path, more: int) -> StudyPlan:
-    """The plan of the study in ``out`` with ``more`` participants added (the first ones unchanged)."""
+    """Plan the study in ``out`` with ``more`` participants added (the first ones unchanged).
+
+    Parameters
+    ----------
+    out : str or Path
+        A study folder.
+    more : int
+        Participants to add, 1 or more.
+
+    Returns
+    -------
+    StudyPlan
+        The study's settings, scenarios and seed with ``n_participants + more`` participants.
+    """
     out = Path(out)
     if more < 1:
         raise ConfigError(f"--add-participants {more} must be 1 or more")
@@ -162,15 +307,19 @@ def extend_plan(out: str | Path, more: int) -> StudyPlan:
         raise ConfigError(f"{out / MANIFEST} lacks {exc}; it is not a study manifest") from None
 
 
-def write_json(path: Path, data: dict) -> None:
-    """Write ``data`` as JSON to a temporary file beside ``path``, then rename it (atomic)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=str))
-    os.replace(tmp, path)
-
-
 def trial_key(scenario: str, participant: str, condition: str) -> str:
-    """The key of one trial's row, which also orders the rows (as the log file names sort)."""
+    """Key one trial's row; the keys order the rows as the log file names sort.
+
+    Parameters
+    ----------
+    scenario, participant, condition : str
+        The trial's scenario name, participant id and condition.
+
+    Returns
+    -------
+    str
+        ``scenario-participant-condition``.
+    """
     return f"{scenario}-{participant}-{condition}"
 
 
@@ -235,16 +384,16 @@ class _Design:
     out: Path
     logs: str
 
-    @cached_property
+    @property
     def scenarios(self) -> dict[str, Scenario]:
-        return {name: load_scenario(name) for name in self.plan.scenarios}
+        return self.plan.loaded
 
     @cached_property
     def settings(self) -> dict[str, Settings]:
         return {c: self.plan.settings.with_condition(c) for c in CONDITIONS}
 
     def key(self, spec: TrialSpec) -> str:
-        return trial_key(self.scenarios[spec.scenario].name, spec.participant, spec.condition)
+        return trial_key(spec.scenario, spec.participant, spec.condition)
 
     def keeps_log(self, spec: TrialSpec) -> bool:
         return self.logs == "all" or (self.logs == "first" and spec.participant_index < SHOWN_PARTICIPANTS)
@@ -253,7 +402,7 @@ class _Design:
         row = store.rows.get(self.key(spec))
         if row is None:
             return False
-        return not self.keeps_log(spec) or (self.out / "logs" / spec.log_name).exists()
+        return not self.keeps_log(spec) or (self.out / LOGS / spec.log_name).exists()
 
     def job(self, spec: TrialSpec) -> TrialJob:
         scenario = self.scenarios[spec.scenario]
@@ -263,7 +412,7 @@ class _Design:
             "condition": spec.condition,
             "position": spec.position,
         }
-        log = str(self.out / "logs" / spec.log_name) if self.keeps_log(spec) else None
+        log = str(self.out / LOGS / spec.log_name) if self.keeps_log(spec) else None
         return TrialJob(
             self.settings[spec.condition],
             self.plan.people[spec.participant_index],
@@ -284,18 +433,39 @@ def run_study(
     chunk: int | None = None,
     extending: bool = False,
 ) -> dict:
-    """Run every trial not yet in ``out``; write the manifest and ``metrics.parquet``; return a summary.
+    """Run every trial not yet in ``out``; write the manifest and ``metrics.parquet``.
 
-    ``workers``, ``scheduler`` and ``chunk`` choose where the trials run
-    (:func:`coopsteer.study.runner.run_trials`); ``logs`` is one of :data:`LOG_POLICIES`
-    (default: the policy the folder's study ran with, else :func:`default_logs`).
-    ``extending`` accepts a folder holding the first participants of this plan (see
-    :func:`extend_plan`). The folder is checked and the runner started (or its scheduler
-    reached) before anything is written.
+    The folder is checked and the runner started (or its scheduler reached) before anything
+    is written; the rows stream into ``metrics.parquet`` as trials finish.
+
+    Parameters
+    ----------
+    out : str or Path
+        The study folder (new, or holding this study).
+    plan : StudyPlan
+        The study.
+    progress : bool
+        Show a progress bar with ETA.
+    workers : int, optional
+        Local worker processes (:func:`coopsteer.study.runner.run_trials`; default by size).
+    scheduler : str, optional
+        Address of a dask.distributed scheduler.
+    logs : str, optional
+        One of :data:`LOG_POLICIES`; default the policy the folder's study ran with, else
+        :func:`default_logs`.
+    chunk : int, optional
+        Trials per task (default :func:`coopsteer.study.runner.default_chunk`).
+    extending : bool
+        Accept a folder holding this plan's first participants (:func:`extend_plan`).
+
+    Returns
+    -------
+    dict
+        ``trials``, ``simulated`` (now) and ``skipped`` (already done).
     """
-    out = Path(out)
+    out = check_folder(out)
     specs = plan.specs()
-    old = check_folder(out, plan, extending)
+    old = check_study(out, plan, extending)
     logs = check_logs(logs or (old or {}).get("logs"), len(specs))
     cells = _Design(plan, out, logs)
     store = MetricsStore.load(out)
@@ -304,7 +474,8 @@ def run_study(
         manifest = prepare_folder(out, plan, extending)
         manifest["logs"] = logs
         manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
-        write_json(out / MANIFEST, manifest)
+        manifest["provenance"] = provenance()
+        write_json_atomic(out / MANIFEST, manifest)
         try:
             _simulate(runner, cells, todo, store, len(specs), progress, chunk)
         finally:
@@ -341,11 +512,23 @@ _PASSED_M = 10.0
 
 
 def expected_duration_s(scenario: Scenario, speed_kph: float) -> float:
-    """Simulated time [s] a scenario lasts: passing its farthest slower vehicle, then ``settle_s``.
+    """Estimate the simulated time a scenario lasts: passing its farthest slower vehicle, then settling.
 
     Each vehicle at ``x_m`` driving at ``v`` is passed ``_PASSED_M`` behind after
     ``(x_m + _PASSED_M) / (V - v)``; a scenario whose vehicles are never passed lasts
     ``max_duration_s``. (Within 5 % of the simulated A and B.)
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    speed_kph : float
+        The host's speed V [km/h].
+
+    Returns
+    -------
+    float
+        Duration [s], ``settle_s`` included.
     """
     speed = speed_kph / 3.6
     times = [(v.x_m + _PASSED_M) / (speed - v.speed_kph / 3.6) for v in scenario.vehicle]
@@ -356,7 +539,7 @@ def expected_duration_s(scenario: Scenario, speed_kph: float) -> float:
 
 @dataclass(frozen=True)
 class Estimate:
-    """What a study will cost: trials, steps, wall time [s] and disk for its logs [bytes]."""
+    """Say what a study will cost: trials, steps, wall time [s] and disk for its logs [bytes]."""
 
     trials: int
     steps: int
@@ -382,18 +565,71 @@ def _size(n_bytes: float) -> str:
 
 
 def estimate(plan: StudyPlan, logs: str | None = None, workers: int = 1) -> Estimate:
-    """The cost of running the whole of ``plan`` with ``workers`` workers and the ``logs`` policy.
+    """Estimate the cost of running the whole of ``plan``; arithmetic only, instant for any size.
 
-    Arithmetic only (no participant is drawn), so it is instant for any study size.
+    Parameters
+    ----------
+    plan : StudyPlan
+        The study.
+    logs : str, optional
+        The logs policy (:func:`check_logs`).
+    workers : int
+        Workers running the trials.
+
+    Returns
+    -------
+    Estimate
+        Trials, steps, wall time [s] and disk for the logs [bytes].
     """
     n, k = plan.n_participants, len(CONDITIONS)
     logs = check_logs(logs, n * k * len(plan.scenarios))
     kept = {"all": n, "first": min(n, SHOWN_PARTICIPANTS), "none": 0}[logs]
     sim = plan.settings.sim
     steps = rows = 0
-    for name in plan.scenarios:
-        per_trial = expected_duration_s(load_scenario(name), plan.settings.vehicle.speed_kph) / sim.dt_s
+    for scenario in plan.loaded.values():
+        per_trial = expected_duration_s(scenario, plan.settings.vehicle.speed_kph) / sim.dt_s
         steps += int(per_trial) * n * k
         rows += int(per_trial / sim.log_every) * kept * k
     trials = n * k * len(plan.scenarios)
     return Estimate(trials, steps, steps / (STEPS_PER_S * max(1, workers)), rows * LOG_BYTES_PER_ROW)
+
+
+def conduct_study(
+    out: str | Path,
+    plan: StudyPlan,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    logs: str | None = None,
+    extending: bool = False,
+) -> dict:
+    """Run the study into ``out`` and write its outputs (``coopsteer study``).
+
+    Parameters
+    ----------
+    out : str or Path
+        The study folder: new, or holding this same study (then only missing trials run).
+    plan : StudyPlan
+        Settings, scenarios, participants and seed.
+    workers : int, optional
+        Local worker processes (default: one per core above 48 trials, else this process).
+    scheduler : str, optional
+        Address of a dask.distributed scheduler to run the trials on.
+    progress : bool
+        Show a progress bar.
+    logs : str, optional
+        Which logs to keep (:data:`LOG_POLICIES`).
+    extending : bool
+        Grow the study in ``out`` to ``plan`` (see :func:`extend_plan`).
+
+    Returns
+    -------
+    dict
+        ``trials``, ``simulated``, ``skipped`` and ``report`` (the report's path).
+    """
+    from coopsteer.study.report import build_outputs
+
+    summary = run_study(
+        out, plan, progress=progress, workers=workers, scheduler=scheduler, logs=logs, extending=extending
+    )
+    return summary | {"report": build_outputs(out)}

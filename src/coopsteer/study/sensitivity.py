@@ -27,10 +27,11 @@ from annotated_types import Ge, Gt, Le, Lt
 
 from coopsteer import __version__
 from coopsteer.analysis import PAPER_METRICS
-from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed, settings_from_dict
+from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed
 from coopsteer.driver.population import sample
+from coopsteer.results import MANIFEST, read_manifest, write_json_atomic
 from coopsteer.scenario import load_scenario
-from coopsteer.study.conduct import MANIFEST, MetricsStore, read_manifest, write_json
+from coopsteer.study.conduct import MetricsStore
 from coopsteer.study.runner import Runner, TrialJob, track
 
 SENSITIVITY_COLUMNS = ["scenario", "condition", "metric", "parameter", "S1", "S1_conf", "ST", "ST_conf"]
@@ -93,18 +94,6 @@ def check_range(settings: Settings, key: str, low: float, high: float) -> None:
         raise ConfigError(f"--param {key}={low:g}:{high:g} reaches outside the setting's range {allowed}")
 
 
-def with_values(settings: Settings, values: dict[str, float]) -> Settings:
-    """The settings with ``table.field`` (or ``driver.<name>``'s mean) set to each value, validated."""
-    data = settings.model_dump()
-    for key, value in values.items():
-        table, _, name = key.partition(".")
-        if table == "driver":
-            data[table][name]["mean"] = float(value)
-        else:
-            data[table][name] = float(value)
-    return settings_from_dict(data)
-
-
 def problem(ranges: list[tuple[str, float, float]]) -> dict:
     """The SALib problem of the ranges."""
     return {
@@ -132,7 +121,7 @@ def point_jobs(settings: Settings, names, points, scenarios, n: int, seed: int, 
     people = sample(n, seed, settings.driver)
     jobs = []
     for k, x in enumerate(points):
-        base = with_values(settings, dict(zip(names, x, strict=True)))
+        base = settings.with_values({k: float(v) for k, v in zip(names, x, strict=True)})
         if varies_people:
             people = sample(n, seed, base.driver)
         for cond in CONDITIONS:
@@ -262,7 +251,7 @@ def run_sensitivity(
     chunk = runner.pop("chunk", None)
     with Runner(len(jobs), **runner) as pool:
         out.mkdir(parents=True, exist_ok=True)
-        write_json(out / MANIFEST, manifest)
+        write_json_atomic(out / MANIFEST, manifest)
         try:
             for _, row in track(pool.map(jobs, chunk), total, total - len(jobs), enabled=progress):
                 store.add(row)

@@ -61,6 +61,15 @@ MAX_CHUNK = 32
 CONNECT_TIMEOUT_S = 3
 
 
+#: dask's own periodic work on the workers, reduced: its statistical profiler (a stack sample
+#: every 10 ms) off and the system monitor every 2 s instead of 0.5 s; on compute-bound workers
+#: they cost CPU in proportion to the wall time.
+QUIET_DASK = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
 class RunnerError(UserError):
     """The runner cannot start: a bad worker count, chunk size or an unreachable scheduler."""
 
@@ -225,7 +234,7 @@ def _client(n_workers: int, scheduler: str | None):
     import dask
 
     with tempfile.TemporaryDirectory(prefix="coopsteer-dask-") as scratch:
-        with dask.config.set({"temporary-directory": scratch}):
+        with dask.config.set({"temporary-directory": scratch, **QUIET_DASK}):
             if scheduler is not None:
                 with _remote(scheduler) as client:
                     yield client

@@ -265,7 +265,7 @@ def _remote(scheduler: str):
 
     try:
         client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
-    except (OSError, ValueError, TypeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - any failure to connect (timeout, refused, bad address)
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise RunnerError(
             f"cannot reach the dask scheduler at {scheduler!r} ({reason}); start one "

@@ -77,6 +77,35 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     return pd.concat(rows, ignore_index=True), logs
 
 
+def study_rows(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
+    """Read the per-trial rows and the logs the figures show.
+
+    A virtual study's rows are its ``metrics.parquet`` (scored in memory while it ran); only the
+    logs of the first participants per scenario, where kept, are read for Figs. 5-6. A folder
+    without it (a session of real drives) is scored from its logs (:func:`score_logs`).
+
+    Parameters
+    ----------
+    folder : Path
+        A study or session folder.
+
+    Returns
+    -------
+    tuple of (pandas.DataFrame, dict)
+        The rows (as ``metrics.csv``) and the shown logs by (scenario, participant, condition).
+    """
+    path = folder / "metrics.parquet"
+    if not path.exists():
+        return score_logs(folder)
+    per_trial = pd.read_parquet(path)
+    logs = {}
+    for scen, group in per_trial.groupby("scenario", sort=True):
+        shown = sorted(group.loc[group["log"] != "", "participant"].unique())[:2]
+        for row in group[group["participant"].isin(shown)].itertuples():
+            logs[(scen, row.participant, row.condition)] = read_parquet(folder / row.log)[0]
+    return per_trial, logs
+
+
 def first_crossing(frame: pd.DataFrame, meta: dict) -> float | None:
     """Find the time [s] of the CG's marker crossing in the trial's first lane change.
 
@@ -211,7 +240,7 @@ def build_outputs(folder: str | Path) -> Path:
     """
     folder = Path(folder)
     manifest = read_manifest(folder) or {}
-    per_trial, logs = score_logs(folder)
+    per_trial, logs = study_rows(folder)
     _write_csv(folder / METRICS_CSV, per_trial)
     extra = [m for m in METRIC_UNITS if m not in PAPER_METRICS and m in per_trial.columns]
     table = table2(per_trial, list(PAPER_METRICS) + extra, METRIC_UNITS)
@@ -243,6 +272,14 @@ def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Fig
     figures : list of Figure
         The robustness figure with its caption.
     """
+    if "log" in per_trial.columns:
+        per_trial = per_trial[per_trial["log"].fillna("") != ""]
+    if per_trial.empty:
+        note = (
+            "<h2>Robustness and the paper's findings</h2><p>Not shown: they read the trials' logs, "
+            "and this study kept none (<code>--logs none</code>).</p>"
+        )
+        return [note], []
     events = lane_change_table(folder, per_trial)
     followed, drivers, figure = write_robustness(folder, events)
     parts = ["<h2>Robustness: lane changes the assist followed</h2>", frame_html(followed)]

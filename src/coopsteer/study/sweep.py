@@ -81,7 +81,8 @@ def run_sweep(
     scenarios: tuple[str, ...],
     participants: int,
     seed: int,
-    workers: int = 1,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> pd.DataFrame:
     """Run one study per value of a setting and combine their Table 2 rows (``coopsteer sweep``).
 
@@ -101,8 +102,10 @@ def run_sweep(
         Participants per scenario.
     seed : int
         The one seed of every study.
-    workers : int
-        Local worker processes.
+    workers : int, optional
+        Local worker processes (default: the runner's choice by study size).
+    scheduler : str, optional
+        Address of a dask.distributed scheduler.
 
     Returns
     -------
@@ -114,7 +117,7 @@ def run_sweep(
     rows = []
     for value, plan in plans:
         folder = out / _folder_name(key, value)
-        run_study(folder, plan, workers=workers)
+        run_study(folder, plan, workers=workers, scheduler=scheduler)
         build_outputs(folder)
         table = pd.read_csv(folder / TABLE2_CSV)
         table.insert(0, key, value)

@@ -1,4 +1,4 @@
-"""Settings: the defaults of SPEC.md, TOML loading, and errors that name the field and the value."""
+"""Settings: the documented defaults, TOML loading, and errors that name the field and the value."""
 
 import textwrap
 

@@ -15,7 +15,7 @@ from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, MetricParams, Segmen
 from coopsteer.analysis.signal import gap_reversals, lowpass, sign_changes, stationary_points
 from tests.analysis.analysis_synth import lane_change_log, mirrored
 
-TABLE2 = Path("/work/shared/reference/table2_scenario_A.csv")
+TABLE2 = Path(__file__).resolve().parents[2] / "src" / "coopsteer" / "study" / "table2_scenario_A.csv"
 DEG = np.pi / 180.0
 
 
@@ -29,8 +29,6 @@ def _one(frame, **kw) -> pd.Series:
 
 
 def test_units_match_the_papers_table2_for_the_five_paper_metrics():
-    if not TABLE2.exists():
-        pytest.skip("reference table not available")
     with TABLE2.open() as fh:
         units = {row["metric"]: row["unit"] for row in csv.DictReader(fh)}
     assert set(units) == set(PAPER_METRICS)

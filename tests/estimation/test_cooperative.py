@@ -318,7 +318,7 @@ def test_iii_cooperative_only_in_state_iii():
 
 
 def test_estimate_status_default_window_and_thresholds():
-    """Defaults are SPEC.md's: Delta T = 0.5 s, gamma1^2 = 0.2, gamma2^2 = 0.1."""
+    """Defaults are the project's: Delta T = 0.5 s, gamma1^2 = 0.2, gamma2^2 = 0.1."""
     n, dt = 1000, 0.001
     t = np.arange(n) * dt
     ydot = np.ones(n)

@@ -1,4 +1,4 @@
-"""Straight road of parallel lanes (SPEC.md §2), both traffic sides."""
+"""Straight road of parallel lanes, both traffic sides."""
 
 import pytest
 

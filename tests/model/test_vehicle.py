@@ -1,4 +1,4 @@
-"""Single-track vehicle (SPEC.md §3): steady state, straight line, tyres, aligning torque."""
+"""Single-track vehicle: steady state, straight line, tyres, aligning torque."""
 
 import math
 

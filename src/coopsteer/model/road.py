@@ -1,4 +1,4 @@
-"""A straight road of parallel lanes (SPEC.md §2).
+"""A straight road of parallel lanes (ISO 8855; traffic keeps left as in the paper).
 
 Lane 0 is the travel lane, centre y = 0. With ``traffic_side = "left"`` (Japan, as in the
 paper) further lanes lie to the right (negative y); with ``"right"`` they lie to the left.

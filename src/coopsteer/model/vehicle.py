@@ -7,7 +7,7 @@ Body-frame lateral velocity ``vy`` [m/s] and yaw rate ``r`` [rad/s]:
     alpha_f = delta - (vy + l_f r) / V,   alpha_r = -(vy - l_r r) / V,   F = C * alpha
 
 Road frame (ISO 8855, y to the left): x_dot = V cos psi - vy sin psi, y_dot = V sin psi + vy cos psi.
-The torque the vehicle puts on the wheel (SPEC.md §3) is
+The torque the vehicle puts on the wheel (Eq. 1) is
 ``tau_v = -trail * F_yf / G_s * eta_feel - b_v * theta_dot``.
 The optional saturating tyre limits each axle force to mu * (its static load) with a tanh,
 keeping the linear slope at small slip angles.

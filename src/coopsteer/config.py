@@ -21,6 +21,33 @@ from coopsteer.codes import BUILTIN_CONDITIONS, CONDITIONS  # noqa: F401 - re-ex
 from coopsteer.errors import UserError
 
 
+def road_of(meta: dict | None, lane_width_m: float | None = None, traffic_side: str | None = None):
+    """The road a log was driven on: ``(lane width [m], traffic side)``.
+
+    Given values win; else the log's stored settings (``meta["settings"]["road"]``); else the
+    road settings' defaults.
+
+    Parameters
+    ----------
+    meta : dict or None
+        A log's or study's metadata.
+    lane_width_m : float, optional
+        The lane width, if the user gave it.
+    traffic_side : {"left", "right"}, optional
+        The side traffic keeps to, if the user gave it.
+
+    Returns
+    -------
+    tuple of (float, str)
+        The lane width and the traffic side.
+    """
+    stored = ((meta or {}).get("settings") or {}).get("road") or {}
+    default = RoadConfig()
+    width = lane_width_m if lane_width_m is not None else stored.get("lane_width_m", default.lane_width_m)
+    side = traffic_side if traffic_side is not None else stored.get("traffic_side", default.traffic_side)
+    return width, side
+
+
 class ConfigError(UserError):
     """A settings file or value is wrong; the message says which field and what is allowed."""
 

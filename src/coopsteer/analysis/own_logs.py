@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from coopsteer.config import RoadConfig
+from coopsteer.config import road_of
 from coopsteer.errors import UserError
 from coopsteer.sim.log import LogError, read_log
 
@@ -103,14 +103,6 @@ def resample(frame: pd.DataFrame, rate_hz: float) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def _road(meta: dict, lane_width_m: float | None, traffic_side: str | None) -> tuple[float, str]:
-    stored = meta.get("settings", {}).get("road", {})
-    default = RoadConfig()
-    width = lane_width_m if lane_width_m is not None else stored.get("lane_width_m", default.lane_width_m)
-    side = traffic_side if traffic_side is not None else stored.get("traffic_side", default.traffic_side)
-    return width, side
-
-
 def score_file(
     path: str | Path,
     lane_width_m: float | None = None,
@@ -158,7 +150,7 @@ def _score_file(path, lane_width_m, traffic_side, resample_hz, time_unit, reader
         frame = frame.assign(t=pd.to_numeric(frame["t"], errors="coerce") * TIME_UNITS[time_unit])
     if resample_hz is not None and "t" in frame.columns:
         frame = resample(frame, resample_hz)
-    width, side = _road(meta, lane_width_m, traffic_side)
+    width, side = road_of(meta, lane_width_m, traffic_side)
     row = metrics(frame, lane_width_m=width, traffic_side=side)
     row.insert(0, "log", str(path))
     notes = [f"{path}: {w}" for w in sanity_warnings(frame, row.iloc[0], width)]

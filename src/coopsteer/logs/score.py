@@ -9,6 +9,7 @@ import pandas as pd
 from coopsteer.analysis import metrics as frame_metrics
 from coopsteer.analysis.metrics import MetricParams
 from coopsteer.analysis.segment import SegmentParams
+from coopsteer.config import road_of
 from coopsteer.logs.importer import read_any
 from coopsteer.logs.mapping import Mapping
 from coopsteer.sim.log import LogError
@@ -47,10 +48,5 @@ def metrics(
         frame, meta = log, {}
     else:
         frame, meta = read_any(log, mapping)
-    road = (meta.get("settings") or {}).get("road") or {}
-    return frame_metrics(
-        frame,
-        lane_width_m=lane_width_m if lane_width_m is not None else road.get("lane_width_m", 3.0),
-        traffic_side=traffic_side if traffic_side is not None else road.get("traffic_side", "left"),
-        params=params,
-    )
+    width, side = road_of(meta, lane_width_m, traffic_side)
+    return frame_metrics(frame, lane_width_m=width, traffic_side=side, params=params)

@@ -509,15 +509,12 @@ LOG_BYTES_PER_ROW = 92
 CONFIRM_ABOVE_S = 1800.0
 CONFIRM_ABOVE_BYTES = 20e9
 
-#: Gap [m] past the last slower vehicle at which a scenario ends (the step's PASSED_MARGIN_M).
-_PASSED_M = 10.0
-
 
 def expected_duration_s(scenario: Scenario, speed_kph: float) -> float:
     """Estimate the simulated time a scenario lasts: passing its farthest slower vehicle, then settling.
 
-    Each vehicle at ``x_m`` driving at ``v`` is passed ``_PASSED_M`` behind after
-    ``(x_m + _PASSED_M) / (V - v)``; a scenario whose vehicles are never passed lasts
+    Each vehicle at ``x_m`` driving at ``v`` is passed ``passed_margin_m`` behind after
+    ``(x_m + passed_margin_m) / (V - v)``; a scenario whose vehicles are never passed lasts
     ``max_duration_s``. (Within 5 % of the simulated A and B.)
 
     Parameters
@@ -533,7 +530,8 @@ def expected_duration_s(scenario: Scenario, speed_kph: float) -> float:
         Duration [s], ``settle_s`` included.
     """
     speed = speed_kph / 3.6
-    times = [(v.x_m + _PASSED_M) / (speed - v.speed_kph / 3.6) for v in scenario.vehicle]
+    margin = scenario.passed_margin_m
+    times = [(v.x_m + margin) / (speed - v.speed_kph / 3.6) for v in scenario.vehicle]
     if any(v.speed_kph / 3.6 >= speed for v in scenario.vehicle if v.beside_host is None):
         return scenario.max_duration_s
     return min(scenario.max_duration_s, max([0.0, *(t for t in times if t > 0)]) + scenario.settle_s)

@@ -27,6 +27,7 @@ from coopsteer.analysis import segment
 from coopsteer.analysis._validate import lane_geometry
 from coopsteer.analysis.metrics import target_lane
 from coopsteer.codes import Status
+from coopsteer.config import road_of
 from coopsteer.sim.log import read_parquet
 
 #: Status runs shorter than this are dropped from a sequence (a one-sample flicker is not a state) [s].
@@ -71,7 +72,7 @@ def _switch_time(target: np.ndarray, t: np.ndarray, a: int, b: int, entered: int
 
 def trial_lane_changes(frame: pd.DataFrame, road: dict) -> list[dict]:
     """The lane-change rows (without the trial's scenario/participant/condition) of one trial log."""
-    width, side = road.get("lane_width_m", 3.0), road.get("traffic_side", "left")
+    width, side = road_of({"settings": {"road": road}})
     geom = lane_geometry(width, side)
     seg = segment(frame, lane_width_m=width, traffic_side=side)
     t = frame["t"].to_numpy()

@@ -13,7 +13,7 @@ import pandas as pd
 
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics, repeated_measures, segment
 from coopsteer.analysis.stats import RESULT_COLUMNS
-from coopsteer.config import RoadConfig
+from coopsteer.config import road_of
 from coopsteer.results import (
     FIGURES,
     LOGS,
@@ -38,11 +38,6 @@ BAR_FIGURES = {7: "rms_e", 8: "rms_tau_c", 9: "max_abs_tau_c", 10: "srr", 11: "m
 TIME_COURSE_FIGURES = {"A": 5, "B": 6}
 
 
-def _road(meta: dict) -> tuple[float, str]:
-    road, default = meta.get("settings", {}).get("road", {}), RoadConfig()
-    return road.get("lane_width_m", default.lane_width_m), road.get("traffic_side", default.traffic_side)
-
-
 def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     """Score every log of a study folder.
 
@@ -61,7 +56,7 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     rows, logs = [], {}
     for path in sorted((folder / LOGS).glob("*.parquet")):
         frame, meta = read_parquet(path)
-        width, side = _road(meta)
+        width, side = road_of(meta)
         row = metrics(frame, lane_width_m=width, traffic_side=side)
         key = (meta.get("scenario"), meta.get("participant"), meta.get("condition"))
         for i, (name, value) in enumerate(zip(("scenario", "participant", "condition"), key, strict=True)):
@@ -121,7 +116,7 @@ def first_crossing(frame: pd.DataFrame, meta: dict) -> float | None:
     float or None
         The crossing time, or None if the trial has no lane change.
     """
-    width, side = _road(meta)
+    width, side = road_of(meta)
     seg = segment(frame, lane_width_m=width, traffic_side=side)
     return seg.lane_changes[0].t_cross if seg.lane_changes else None
 

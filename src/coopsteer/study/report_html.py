@@ -312,9 +312,9 @@ def write_report(
     """
     paper_metrics = [m for m in PAPER_METRICS if m in set(table["metric"])]
     extra = [m for m in dict.fromkeys(table["metric"]) if m not in PAPER_METRICS]
+    head = "<!doctype html><html><head><meta charset='utf-8'><title>coopsteer study report</title>"
     parts = [
-        "<!doctype html><html><head><meta charset='utf-8'><title>coopsteer study report</title>",
-        f"<style>{STYLE}</style></head><body>",
+        f"{head}<style>{STYLE}</style></head><body>",
         *_header(manifest, per_trial),
         *_summary(table, stats, per_trial),
         "<h2>Table 2: the paper's metrics, mean (SD) over participants</h2>",

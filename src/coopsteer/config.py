@@ -274,7 +274,20 @@ class DriverPopulationConfig(Frozen):
 
 
 def correlation_matrix(correlation: dict[str, dict[str, float]], names: list[str]) -> np.ndarray:
-    """Symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal."""
+    """Build the symmetric matrix over ``names`` with the pairs of ``correlation``, 1 on the diagonal.
+
+    Parameters
+    ----------
+    correlation : dict
+        ``{a: {b: r}}`` correlations between parameters (either order).
+    names : list of str
+        The parameters, in the matrix's order; pairs naming others are left out.
+
+    Returns
+    -------
+    numpy.ndarray
+        The (len(names) x len(names)) correlation matrix.
+    """
     index = {n: i for i, n in enumerate(names)}
     c = np.eye(len(names))
     for a, row in correlation.items():

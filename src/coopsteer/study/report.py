@@ -31,7 +31,18 @@ FIGURES = {  # figure number -> (metric, axis label)
 
 
 def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
-    """One metrics row per log in ``folder/logs``, and the logs keyed by (scenario, participant, cond)."""
+    """Score every log in ``folder/logs``: one metrics row per log.
+
+    Parameters
+    ----------
+    folder : Path
+        A study or session folder.
+
+    Returns
+    -------
+    tuple of (pandas.DataFrame, dict)
+        The rows, and the logs keyed by (scenario, participant, condition).
+    """
     rows, logs = [], {}
     for path in sorted((folder / "logs").glob("*.parquet")):
         frame, meta = read_parquet(path)
@@ -84,7 +95,20 @@ def study_rows(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
 
 
 def first_crossing(frame: pd.DataFrame, road: dict) -> float | None:
-    """Time [s] of the CG's marker crossing in the trial's first lane change (the segmentation's)."""
+    """Find the time of the CG's marker crossing in the trial's first lane change.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One trial's log.
+    road : dict
+        The ``road`` settings (lane width, traffic side).
+
+    Returns
+    -------
+    float or None
+        The crossing time [s] (the segmentation's), or None without a lane change.
+    """
     seg = segment(
         frame, lane_width_m=road.get("lane_width_m", 3.0), traffic_side=road.get("traffic_side", "left")
     )
@@ -92,7 +116,22 @@ def first_crossing(frame: pd.DataFrame, road: dict) -> float | None:
 
 
 def time_course_figures(logs: dict, figdir: Path, road: dict) -> list[Path]:
-    """Figs. 5 (Scenario A) and 6 (Scenario B): two participants, every condition."""
+    """Draw Figs. 5 (Scenario A) and 6 (Scenario B): two participants, every condition.
+
+    Parameters
+    ----------
+    logs : dict
+        Logs keyed by (scenario, participant, condition).
+    figdir : Path
+        Folder of the figures.
+    road : dict
+        The ``road`` settings.
+
+    Returns
+    -------
+    list of Path
+        The figures written.
+    """
     out = []
     for fig_no, scen in ((5, "A"), (6, "B")):
         people = sorted({k[1] for k in logs if k[0] == scen})[:2]
@@ -128,7 +167,30 @@ def write_report(
     figures: list[Path],
     sections: list[str] = (),
 ) -> Path:
-    """A self-contained HTML report: tables, figures inline, settings and version."""
+    """Write a self-contained HTML report: tables, figures inline, settings and version.
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder.
+    manifest : dict
+        Its manifest.
+    per_trial : pandas.DataFrame
+        One row per trial.
+    table : pandas.DataFrame
+        Table 2.
+    stats : pandas.DataFrame
+        The repeated-measures statistics.
+    figures : list of Path
+        The figures to embed.
+    sections : list of str
+        Further HTML sections.
+
+    Returns
+    -------
+    Path
+        ``report.html``.
+    """
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>coopsteer study report</title>",
         "<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
@@ -165,7 +227,18 @@ def write_report(
 
 
 def build_outputs(folder: str | Path) -> Path:
-    """Score every log in ``folder`` and write all outputs; returns the report's path."""
+    """Write all outputs of a study or session folder: metrics, Table 2, statistics, figures, report.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder (its ``metrics.parquet``, else its logs, are scored).
+
+    Returns
+    -------
+    Path
+        The report's path.
+    """
     folder = Path(folder)
     manifest_path = folder / "manifest.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
@@ -190,9 +263,21 @@ def build_outputs(folder: str | Path) -> Path:
 
 
 def findings(folder: Path, per_trial: pd.DataFrame) -> list[str]:
-    """Report sections on the lane changes: robustness (who the assist follows) and the paper's claims.
+    """Write the report's sections on the lane changes: robustness and the paper's claims.
 
     They read the trials' logs, so they cover the trials whose logs the study kept (``--logs``).
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder.
+    per_trial : pandas.DataFrame
+        One row per trial, with its ``log``.
+
+    Returns
+    -------
+    list of str
+        HTML sections.
     """
     if "log" in per_trial.columns:
         per_trial = per_trial[per_trial["log"].fillna("") != ""]

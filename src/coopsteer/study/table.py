@@ -20,7 +20,22 @@ PAPER_LABELS = {
 
 
 def table2(per_trial: pd.DataFrame, metrics: list[str], units: dict[str, str]) -> pd.DataFrame:
-    """Mean and sample SD (ddof = 1) over participants, in the columns of Table 2."""
+    """Compute mean and sample SD (ddof = 1) over participants, in the columns of Table 2.
+
+    Parameters
+    ----------
+    per_trial : pandas.DataFrame
+        One row per trial (``metrics.csv``).
+    metrics : list of str
+        The metric columns to summarise.
+    units : dict
+        Unit of each metric.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`TABLE2_COLUMNS`, one row per scenario x condition x metric.
+    """
     rows = []
     for (scen, cond), group in per_trial.groupby(["scenario", "condition"], sort=False):
         for m in metrics:
@@ -44,7 +59,13 @@ def table2(per_trial: pd.DataFrame, metrics: list[str], units: dict[str, str]) -
 
 
 def paper_scenario_a() -> pd.DataFrame:
-    """The published Scenario A values (the calibration target)."""
+    """Read the published Scenario A values (the calibration target).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Condition, metric, unit, mean and SD of the paper's Table 2, Scenario A.
+    """
     with resources.files("coopsteer.study").joinpath("table2_scenario_A.csv").open() as f:
         return pd.read_csv(f)
 
@@ -56,7 +77,20 @@ def _cell(row) -> str:
 
 
 def table2_markdown(table: pd.DataFrame, metrics: list[str]) -> str:
-    """Table 2 in the paper's layout: metrics down, scenario x condition across, mean(SD)."""
+    """Lay out Table 2 as the paper does: metrics down, scenario x condition across, mean(SD).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The output of :func:`table2`.
+    metrics : list of str
+        The metrics, in row order.
+
+    Returns
+    -------
+    str
+        The Markdown table.
+    """
     scenarios = sorted(table["scenario"].unique())
     idx = table.set_index(["scenario", "condition", "metric"])
     head = "| | " + " | ".join(f"{s}: {CONDITION_LABELS[c]}" for s in scenarios for c in CONDITIONS) + " |"
@@ -72,7 +106,18 @@ def table2_markdown(table: pd.DataFrame, metrics: list[str]) -> str:
 
 
 def comparison_a(table: pd.DataFrame) -> pd.DataFrame:
-    """Simulated Scenario A beside the paper's values, with the simulated-minus-paper difference."""
+    """Set simulated Scenario A beside the paper's values, with the simulated-minus-paper difference.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The output of :func:`table2`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per condition x metric of the paper's Scenario A.
+    """
     paper = paper_scenario_a()
     sim = table[table["scenario"] == "A"][["condition", "metric", "mean", "sd"]]
     both = paper.merge(sim, on=["condition", "metric"], suffixes=("_paper", "_sim"))

@@ -7,6 +7,7 @@ imported inside each command, so ``coopsteer --help`` starts without pandas, sci
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import warnings
 from contextlib import contextmanager
@@ -14,12 +15,59 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer vendors its own copy of click (0.2x); older releases use click itself
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+except ImportError:  # pragma: no cover
+    from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from coopsteer import __version__
 from coopsteer.config import CONDITIONS, Settings, load_config
-from coopsteer.errors import UserError, reports_errors
+from coopsteer.errors import BAD_INPUT_EXIT, UserError, one_line, reports_errors
+
+
+class UsageLine(ClickException):
+    """A command-line usage error shown as one line, as every other bad input is."""
+
+    exit_code = BAD_INPUT_EXIT
+
+    def __init__(self, error: UsageError):
+        where = error.ctx.command_path if error.ctx is not None else "coopsteer"
+        message = one_line(error.format_message()).replace("Value error, ", "")
+        super().__init__(f"{message} (see '{where} --help')")
+
+    def show(self, file=None) -> None:
+        """Print ``coopsteer: <message>`` on stderr."""
+        typer.echo(f"coopsteer: {self.format_message()}", err=True)
+
+
+@contextlib.contextmanager
+def _usage_in_one_line():
+    try:
+        yield
+    except NoArgsIsHelpError:
+        raise
+    except UsageError as error:
+        raise UsageLine(error) from None
+
+
+class OneLineGroup(TyperGroup):
+    """The command group: a usage error (unknown option, bad value) is one line and exit code 2."""
+
+    def make_context(self, *args, **kwargs):
+        """Parse the top-level options; a usage error becomes one line."""
+        with _usage_in_one_line():
+            return super().make_context(*args, **kwargs)
+
+    def invoke(self, ctx):
+        """Run the subcommand; a usage error in its options becomes one line."""
+        with _usage_in_one_line():
+            return super().invoke(ctx)
+
 
 app = typer.Typer(
+    cls=OneLineGroup,
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
@@ -46,6 +94,14 @@ def at_least_one(**counts: int) -> None:
     for name, value in counts.items():
         if value < 1:
             raise UserError(f"--{name} {value} must be 1 or more")
+
+
+def participant_number(text: str) -> int:
+    """``"2"`` or ``"P02"`` -> 2: a participant of the sampled population, by number or id."""
+    digits = text[1:] if text[:1] in ("P", "p") else text
+    if not digits.isdigit() or int(digits) < 1:
+        raise UserError(f"--participant {text!r} must be a number 1 or more or an id like P02")
+    return int(digits)
 
 
 def _version(value: bool) -> None:
@@ -77,8 +133,8 @@ def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
     condition: Annotated[str, typer.Option(help="none, gain_tuned or tlc")] = "gain_tuned",
     participant: Annotated[
-        int, typer.Option(help="participant number, 1-based, of the default population")
-    ] = 1,
+        str, typer.Option(help="participant of the sampled population: its number (2) or id (P02)")
+    ] = "1",
     seed: Annotated[int, typer.Option(help="seed of the population and of the trial's noise")] = 2015,
     out: Annotated[Path, typer.Option(help="Parquet log to write (.parquet)")] = Path("run.parquet"),
     plot: Annotated[
@@ -96,8 +152,7 @@ def run(
 
     if condition not in CONDITIONS:
         raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
-    if participant < 1:
-        raise UserError(f"--participant {participant} must be 1 or more")
+    number = participant_number(participant)
     if format_ not in ("parquet", "mcap"):
         raise UserError(f"--format {format_!r} is not a log format; use parquet or mcap")
     check_file(out, (f".{format_}",))
@@ -106,7 +161,7 @@ def run(
     settings = settings_from(config)
     console = Console(stderr=True)
     with console.status("compiling and simulating (the first run compiles, later ones are cached)"):
-        result = simulate_one(settings, scenario, condition, participant, seed)
+        result = simulate_one(settings, scenario, condition, number, seed)
     if format_ == "mcap":
         from coopsteer.logs import export_log
 
@@ -371,45 +426,51 @@ def power(
     typer.echo(f"power (paired t, Holm) -> {(out / 'power.csv').resolve()}")
 
 
-CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")
-
-
 @app.command()
 @reports_errors
 def calibrate(
-    participants: Annotated[int, typer.Option(help="virtual participants per evaluation")] = 10,
-    seed: Annotated[int, typer.Option(help="seed of the calibration population")] = 1,
-    evals: Annotated[int, typer.Option(help="Nelder-Mead evaluations; 0 only scores the settings")] = 0,
+    out: Annotated[
+        Path, typer.Option(help="calibration folder (resumed if it holds this calibration)")
+    ] = Path("calibration"),
+    participants: Annotated[
+        int, typer.Option(help="virtual participants per evaluation (>= 100 advised)")
+    ] = 100,
+    seed: Annotated[int, typer.Option(help="seed of the calibration population and of the search")] = 1,
+    budget: Annotated[int, typer.Option(help="Optuna evaluations to add to the folder's search")] = 20,
     param: Annotated[
         list[str] | None,
-        typer.Option(help="a parameter to fit: driver.<name> (its mean) or <table>.<field>; repeatable"),
+        typer.Option(help="a parameter to fit: driver.<name> (mean), driver.<name>.sd or <table>.<field>"),
     ] = None,
+    span: Annotated[
+        float, typer.Option(help="search range: this share either side of the current value")
+    ] = 0.3,
+    workers: Annotated[int, typer.Option(help="local worker processes of the study runner")] = 1,
+    score: Annotated[bool, typer.Option("--score", help="only score the settings (no search)")] = False,
     config: ConfigOpt = None,
 ):
-    """Score (and optionally fit) the driver population against the paper's Scenario A values."""
-    from coopsteer.study.calibrate import calibrate as fit
-    from coopsteer.study.calibrate import current_value, evaluate
+    """Fit the driver population to the paper's Scenario A (means, SDs, stated findings) with Optuna."""
+    from coopsteer.study import calibrate as cal
 
-    at_least_one(participants=participants)
-    if evals < 0:
-        raise UserError(f"--evals {evals} must be 0 (score only) or more")
+    if workers < 1:
+        raise UserError(f"--workers {workers} must be 1 or more")
     settings = settings_from(config)
-    names = list(param or CALIBRATED)
-    for name in names:
-        try:
-            current_value(settings, name)
-        except (AttributeError, ValueError):
-            raise UserError(
-                f"--param {name!r} is not a setting; use driver.<parameter> or e.g. vehicle.feel_factor"
-            ) from None
-    if evals > 0:
-        best, value, table, followed = fit(settings, names, participants, seed, evals)
-        typer.echo("fitted: " + ", ".join(f"{k} = {v:.4g}" for k, v in best.items()))
+    if score:
+        if param:
+            raise UserError("--param names parameters to search; drop it with --score, or drop --score")
+        cal.CalibrationPlan(settings, (), participants, seed, span)
+        result = cal.evaluate(settings, participants, seed, out / "score", workers)
     else:
-        value, table, followed = evaluate(settings, participants, seed)
-    pivot = table.pivot(index="metric", columns="condition", values="mean")
-    typer.echo(pivot.round(3).to_string())
-    typer.echo(f"loss {value:.2f}; gain-tuned lane changes followed by the target switch: {followed:.1%}")
+        plan = cal.CalibrationPlan(settings, tuple(param or cal.CALIBRATED), participants, seed, span)
+        study = cal.calibrate(out, plan, budget, workers)
+        best = study.best_trial
+        typer.echo(
+            f"best of {len(study.trials)} evaluations (#{best.number}): "
+            + ", ".join(f"{k} = {v:.4g}" for k, v in best.params.items())
+        )
+        result = cal.score_folder(out / "candidates" / f"{best.number:04d}", seed)
+    typer.echo(cal.comparison(result).round(3).to_string(index=False))
+    typer.echo(", ".join(f"{k} {v:.3g}" for k, v in result.terms.items()) + f"; loss {result.loss:.3g}")
+    typer.echo(f"-> {out.resolve()}")
 
 
 @app.command("settings")

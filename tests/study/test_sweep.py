@@ -1,5 +1,7 @@
 """Sweeps over one setting."""
 
+import json
+
 import pandas as pd
 import pytest
 
@@ -9,7 +11,16 @@ from coopsteer.study.sweep import parse_assignment, run_sweep
 
 def test_parse_assignment():
     assert parse_assignment("estimator.window_s=0.25, 1") == ("estimator.window_s", [0.25, 1.0])
-    assert parse_assignment("assist.gain_form=smooth,paper-literal")[1] == ["smooth", "paper-literal"]
+    key, values = parse_assignment("sim.log_every=5,10")
+    assert values == [5, 10] and all(type(v) is int for v in values)  # integer settings can be swept
+    assert Settings().with_values({key: values[0]}).sim.log_every == 5
+    for bad, words in (("assist.condition=none,tlc", "all conditions"), ("sim.log_every=5,5", "twice")):
+        with pytest.raises(ConfigError, match=words):
+            parse_assignment(bad)
+    assert parse_assignment("assist.gain_tuned.gain_form=smooth,paper-literal")[1] == [
+        "smooth",
+        "paper-literal",
+    ]
     with pytest.raises(ConfigError, match="table.field=value"):
         parse_assignment("estimator.window_s")
 
@@ -26,6 +37,9 @@ def test_sweep_writes_one_study_per_value_and_the_combined_table(tmp_path):
     table = run_sweep(tmp_path, Settings(), "assist.k0_nm_per_m", [0.0, 0.5], ("A",), 1, 3)
     assert (tmp_path / "assist.k0_nm_per_m=0" / "report.html").is_file()
     assert (tmp_path / "sweep_rms_e.png").is_file()
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["key"] == "assist.k0_nm_per_m" and manifest["values"] == [0.0, 0.5]
+    assert manifest["provenance"]["python"] and manifest["seed"] == 3
     saved = pd.read_csv(tmp_path / "sweep.csv")
     assert len(saved) == len(table)
     rms = saved[(saved["metric"] == "rms_e") & (saved["condition"] == "gain_tuned")].set_index(

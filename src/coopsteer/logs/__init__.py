@@ -5,7 +5,7 @@ library made for the format (:mod:`.readers`), aligns the signals on one uniform
 (:mod:`.align`) and names the columns as :mod:`coopsteer.sim.log` declares them.
 :func:`export_log` writes our logs as MCAP, ROS 2 bag or CSV (:mod:`.writers`), and
 :func:`replay` runs the estimator and an assist's decisions open loop on a recorded drive.
-The names are imported when first used, so the command line starts without the readers.
+The names are imported on first use, so registering the commands loads no heavy library.
 """
 
 from importlib import import_module
@@ -18,9 +18,10 @@ _LAZY = {
     "Mapping": "coopsteer.logs.mapping",
     "load_mapping": "coopsteer.logs.mapping",
     "export_log": "coopsteer.logs.writers",
+    "replay": "coopsteer.logs.replay",
 }
 
-__all__ = ["ImportedLog", "Mapping", "export_log", "import_log", "load_mapping", "read_any"]
+__all__ = sorted(_LAZY)
 
 
 def __getattr__(name: str):

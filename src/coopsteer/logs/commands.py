@@ -29,7 +29,9 @@ def import_log(
 ):
     """Import a foreign log into the log schema (aligned on one uniform time base)."""
     from coopsteer.logs.importer import import_log as load
+    from coopsteer.results import check_file
 
+    check_file(out, (".parquet",))
     imported = load(log, map_)
     imported.save(out)
     base = imported.meta["import"]["time_base"]
@@ -46,6 +48,7 @@ def export(
 ):
     """Export a coopsteer log as MCAP (Foxglove, PlotJuggler), ROS 2 bag or CSV."""
     from coopsteer.logs.writers import FORMATS, export_log
+    from coopsteer.results import check_file, check_folder
     from coopsteer.sim.log import read_log
 
     if format_ not in FORMATS:
@@ -54,6 +57,10 @@ def export(
     target = out or log.with_suffix({"mcap": ".mcap", "csv": ".csv", "rosbag2": ""}[format_])
     if target.resolve() == log.resolve():
         raise UserError(f"--out {target} is the log itself; give another path")
+    if format_ == "rosbag2":
+        check_folder(target)
+    else:
+        check_file(target, (f".{format_}",))
     export_log(frame, meta, target, format_)
     typer.echo(f"{log} -> {target} ({format_}, {len(frame)} rows)")
 
@@ -71,9 +78,14 @@ def replay(
     from coopsteer.logs.importer import file_hash, read_any
     from coopsteer.logs.replay import OPEN_LOOP_NOTE
     from coopsteer.logs.replay import replay as run_replay
+    from coopsteer.results import check_file
+    from coopsteer.sim.plot import FIGURE_SUFFIXES
 
     if condition not in CONDITIONS:
         raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
+    check_file(out, (".parquet",))
+    if plot is not None:
+        check_file(plot, FIGURE_SUFFIXES, "--plot")
     settings = load_config(config) if config is not None else Settings()
     frame, meta = read_any(log, map_)
     source = {"path": str(log), "sha256": file_hash(Path(log)), "import": meta.get("import")}

@@ -26,7 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from coopsteer.study.figures import CONDITION_COLORS, CONDITION_LABELS  # noqa: E402
+from coopsteer.study.labels import condition_color, condition_label  # noqa: E402
 
 ASSISTED = ("gain_tuned", "tlc")
 
@@ -80,8 +80,8 @@ def plot_followed_by_briskness(drivers: pd.DataFrame, path: Path) -> Path:
                 mine[f"followed_{condition}"],
                 s=18,
                 alpha=0.7,
-                color=CONDITION_COLORS[condition],
-                label=CONDITION_LABELS[condition],
+                color=condition_color(condition),
+                label=condition_label(condition),
             )
         ax.set_title(f"Scenario {scenario}", fontsize=9)
         ax.set_xlabel("briskness: median peak lateral speed without assist [m/s]", fontsize=8)

@@ -30,7 +30,7 @@ def test_ranges_are_parsed_and_checked_against_the_settings_bounds():
     check_range(s, "driver.lc_duration_s", 3.0, 7.0)  # a driver mean within its distribution's bounds
     for key, low, high, words in (
         ("estimator.window_s", 0.0, 2.0, r"range \(0, 30\]"),
-        ("assist.delta_sq", 0.1, 1.0, r"range \(0, 1\)"),
+        ("assist.gain_tuned.delta_sq", 0.1, 1.0, r"range \(0, 1\)"),
         ("driver.lc_duration_s", 2.0, 5.0, r"range \[3, 7\]"),
         ("sim.log_every", 1.0, 5.0, "int setting"),
         ("estimator.nothing", 1.0, 2.0, "not a setting"),
@@ -40,7 +40,7 @@ def test_ranges_are_parsed_and_checked_against_the_settings_bounds():
 
 
 def test_points_fill_the_ranges_and_zero_samples_are_refused():
-    ranges = [("estimator.window_s", 0.2, 2.0), ("assist.b", 0.2, 0.8)]
+    ranges = [("estimator.window_s", 0.2, 2.0), ("assist.gain_tuned.b", 0.2, 0.8)]
     points = sample_points(ranges, 16, seed=1)
     assert points.shape == (16 * 4, 2)
     assert (points[:, 0] >= 0.2).all() and (points[:, 0] <= 2.0).all() and points[:, 1].max() <= 0.8
@@ -50,7 +50,7 @@ def test_points_fill_the_ranges_and_zero_samples_are_refused():
 
 
 def test_a_small_analysis_writes_its_indices_and_resumes_without_simulating_again(tmp_path, monkeypatch):
-    ranges = [("assist.k0_nm_per_m", 0.3, 0.7), ("assist.b", 0.2, 0.8)]
+    ranges = [("assist.k0_nm_per_m", 0.3, 0.7), ("assist.gain_tuned.b", 0.2, 0.8)]
     table = run_sensitivity(
         tmp_path, Settings(), ranges, samples=2, participants=1, progress=False, workers=1
     )
@@ -77,8 +77,8 @@ def test_a_small_analysis_writes_its_indices_and_resumes_without_simulating_agai
     [
         (("--param", "estimator.window_s=2:0.2"), ("below",)),
         (("--param", "estimator.window_s=0:2"), ("outside", "(0, 30]")),
-        (("--param", "assist.b=0.2:0.8", "--samples", 0), ("--samples 0",)),
-        (("--param", "assist.b=0.2:0.8", "--param", "assist.b=0.3:0.5"), ("twice",)),
+        (("--param", "assist.gain_tuned.b=0.2:0.8", "--samples", 0), ("--samples 0",)),
+        (("--param", "assist.gain_tuned.b=0.2:0.8", "--param", "assist.gain_tuned.b=0.3:0.5"), ("twice",)),
     ],
 )
 def test_bad_sensitivity_input_is_one_line_and_writes_nothing(tmp_path, args, words):

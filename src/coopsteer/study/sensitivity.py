@@ -1,6 +1,6 @@
 """Global sensitivity of the paper's metrics to any settings: Sobol' indices by SALib.
 
-``coopsteer sensitivity --param estimator.window_s=0.2:2 --param assist.b=0.2:0.8 --samples 1024``
+``coopsteer sensitivity --param estimator.window_s=0.2:2 --param assist.gain_tuned.b=0.2:0.8 --samples 1024``
 varies the chosen settings together, uniformly over their ranges, on Saltelli's extension of
 a scrambled Sobol' sequence (``SALib.sample.sobol``, ``N * (D + 2)`` points for ``N`` base
 samples and ``D`` parameters). At every point the same virtual participants (one seed: common
@@ -56,12 +56,21 @@ def parse_range(text: str) -> tuple[str, float, float]:
 
 
 def _field(settings: Settings, key: str):
-    """(model class, field name, current value) of ``table.field``; ConfigError if it is no setting."""
-    table, _, name = key.partition(".")
-    node = getattr(settings, table, None)
-    if node is None or not name or name not in type(node).model_fields:
+    """(model class, field name, current value) of a dotted setting; ConfigError if it is no setting."""
+    *path, name = key.split(".")
+    node = settings
+    for part in path:
+        node = getattr(node, part, None) if part in type(node).model_fields else None
+        if node is None or not hasattr(type(node), "model_fields"):
+            break
+    if (
+        node is None
+        or not path
+        or not hasattr(type(node), "model_fields")
+        or name not in type(node).model_fields
+    ):
         raise ConfigError(
-            f"--param '{key}' is not a setting; use table.field (e.g. assist.b) or driver.<name>"
+            f"--param '{key}' is not a setting; use its dotted name (assist.gain_tuned.b) or driver.<name>"
         )
     return type(node), name, getattr(node, name)
 

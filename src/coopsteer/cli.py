@@ -426,9 +426,6 @@ def power(
     typer.echo(f"power (paired t, Holm) -> {(out / 'power.csv').resolve()}")
 
 
-CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")
-
-
 @app.command()
 @reports_errors
 def calibrate(

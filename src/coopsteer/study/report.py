@@ -267,14 +267,11 @@ def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Fig
     figures : list of Figure
         The robustness figure with its caption.
     """
-    if "log" in per_trial.columns:
+    if "log" in per_trial.columns:  # the findings read logs: those the study kept (--logs)
         per_trial = per_trial[per_trial["log"].fillna("") != ""]
     if per_trial.empty:
-        note = (
-            "<h2>Robustness and the paper's findings</h2><p>Not shown: they read the trials' logs, "
-            "and this study kept none (<code>--logs none</code>).</p>"
-        )
-        return [note], []
+        note = "<p>Robustness and the paper's findings are not shown: they read the trials' logs, "
+        return [note + "and this study kept none (<code>--logs none</code>).</p>"], []
     events = lane_change_table(folder, per_trial)
     followed, drivers, figure = write_robustness(folder, events)
     parts = ["<h2>Robustness: lane changes the assist followed</h2>", frame_html(followed)]

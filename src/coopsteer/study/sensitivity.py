@@ -56,14 +56,21 @@ def parse_range(text: str) -> tuple[str, float, float]:
 
 
 def _field(settings: Settings, key: str):
-    """(model class, field name, current value) of a dotted setting; ConfigError if it is none."""
-    *tables, name = key.split(".")
+    """(model class, field name, current value) of a dotted setting; ConfigError if it is no setting."""
+    *path, name = key.split(".")
     node = settings
-    for table in tables:
-        node = getattr(node, table, None) if table in getattr(type(node), "model_fields", {}) else None
-    if node is None or not tables or name not in getattr(type(node), "model_fields", {}):
+    for part in path:
+        node = getattr(node, part, None) if part in type(node).model_fields else None
+        if node is None or not hasattr(type(node), "model_fields"):
+            break
+    if (
+        node is None
+        or not path
+        or not hasattr(type(node), "model_fields")
+        or name not in type(node).model_fields
+    ):
         raise ConfigError(
-            f"--param '{key}' is not a setting; use table.field (e.g. assist.gain_tuned.b) or driver.<name>"
+            f"--param '{key}' is not a setting; use its dotted name (assist.gain_tuned.b) or driver.<name>"
         )
     return type(node), name, getattr(node, name)
 

@@ -21,7 +21,8 @@ except ImportError:  # pragma: no cover
     from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from coopsteer import __version__
-from coopsteer.config import CONDITIONS, Settings, load_config
+from coopsteer.codes import condition_error, is_condition
+from coopsteer.config import Settings, load_config
 from coopsteer.errors import BAD_INPUT_EXIT, UserError, one_line, reports_errors
 
 
@@ -124,7 +125,9 @@ ConfigOpt = Annotated[Path | None, typer.Option("--config", "-c", help="settings
 @reports_errors
 def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
-    condition: Annotated[str, typer.Option(help="none, gain_tuned or tlc")] = "gain_tuned",
+    condition: Annotated[
+        str, typer.Option(help="a built-in assist (none, gain_tuned, tlc, fdca, ...) or file.py:function")
+    ] = "gain_tuned",
     participant: Annotated[
         str, typer.Option(help="participant of the sampled population: its number (2) or id (P02)")
     ] = "1",
@@ -143,8 +146,8 @@ def run(
     from coopsteer.sim.plot import FIGURE_SUFFIXES
     from coopsteer.study.conduct import simulate_one
 
-    if condition not in CONDITIONS:
-        raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
+    if not is_condition(condition):
+        raise UserError(condition_error(condition))
     number = participant_number(participant)
     if format_ not in ("parquet", "mcap"):
         raise UserError(f"--format {format_!r} is not a log format; use parquet or mcap")

@@ -77,6 +77,20 @@ CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
 BUILTIN_CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition if c != Condition.USER)
 
 
+def is_condition(key: str) -> bool:
+    """Whether ``key`` names a condition: a built-in (``"fdca"``) or a user assist ``path.py:name``."""
+    path, _, name = key.rpartition(":")
+    return key in BUILTIN_CONDITIONS or (path.endswith(".py") and bool(name))
+
+
+def condition_error(key: str, option: str = "--condition") -> str:
+    """The one-line message for a ``key`` that is not a condition, naming the choices."""
+    return (
+        f"{option} {key!r} is not a condition; use one of {', '.join(BUILTIN_CONDITIONS)} "
+        "or path/to/assist.py:function"
+    )
+
+
 def condition_label(key: str) -> str:
     """Return the label of a condition in figures: a built-in's name, or a user assist's own.
 

@@ -17,7 +17,7 @@ from typing import Literal, get_args, get_origin
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from coopsteer.codes import BUILTIN_CONDITIONS, CONDITIONS  # noqa: F401 - re-exported for callers
+from coopsteer.codes import BUILTIN_CONDITIONS, CONDITIONS, condition_error, is_condition  # noqa: F401 - re-exported for callers
 from coopsteer.errors import UserError
 
 
@@ -229,12 +229,9 @@ class AssistConfig(Frozen):
     @field_validator("condition")
     @classmethod
     def _known(cls, condition: str) -> str:
-        if condition in BUILTIN_CONDITIONS or (":" in condition and condition.split(":")[0].endswith(".py")):
+        if is_condition(condition):
             return condition
-        raise ValueError(
-            f"{condition!r} is not a condition; use one of {', '.join(BUILTIN_CONDITIONS)} "
-            "or path/to/assist.py:function"
-        )
+        raise ValueError(condition_error(condition, "condition"))
 
 
 class SimConfig(Frozen):

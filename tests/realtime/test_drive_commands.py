@@ -55,7 +55,7 @@ def test_headless_virtual_drive_writes_timing(cli, tmp_path, patient):
         (["--device", "keyboard", "--headless"], "drop --headless"),
         (["--scenario", "Z"], "no scenario 'Z'"),
         (["--participant", "7"], "like P01"),
-        (["--condition", "fast"], "unknown condition 'fast'"),
+        (["--condition", "fast"], "--condition 'fast' is not a condition"),
         (["--duration", -1], "--duration -1.0 is not a positive"),
         (["--max-torque", 99], "safety.max_torque_nm"),
         (["--device", "can", "--can-interface", "nosuchbus"], "CAN interface 'nosuchbus' is not available"),

@@ -14,7 +14,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from coopsteer.config import CONDITIONS, ConfigError, Settings, load_config, settings_from_dict
+from coopsteer.codes import condition_error, is_condition
+from coopsteer.config import ConfigError, Settings, load_config, settings_from_dict
 from coopsteer.realtime.config import ParticipantInfo, RigConfig, load_rig, with_updates
 from coopsteer.realtime.devices import DEVICES, make_device
 from coopsteer.realtime.devices.base import Device, DeviceError
@@ -87,10 +88,8 @@ def wheel_fields(wheel: str | None) -> dict:
 def _check_options(o: DriveOptions) -> None:
     if o.device not in DEVICES:
         raise DeviceError(f"unknown device '{o.device}'; use --device with one of {', '.join(DEVICES)}")
-    if o.condition not in CONDITIONS:
-        raise ConfigError(
-            f"unknown condition '{o.condition}'; use --condition with one of {', '.join(CONDITIONS)}"
-        )
+    if not is_condition(o.condition):
+        raise ConfigError(condition_error(o.condition))
     if o.duration_s is not None and not (math.isfinite(o.duration_s) and o.duration_s > 0):
         raise ConfigError(f"--duration {o.duration_s} is not a positive number of seconds")
     if not o.headless and not has_display():

@@ -41,7 +41,19 @@ METRIC_UNITS: dict[str, str] = {
     "target_followed": "-",
     "min_tlc": "s",
     "n_marker_excursions": "-",
+    "conflict_share": "-",
+    "assist_negative_work": "N*m^2",
+    "sdlp": "m",
 }
+
+#: The conflict metrics of the second table (``conflict.csv``), in its order.
+CONFLICT_METRICS: tuple[str, ...] = (
+    "conflict_share",
+    "assist_negative_work",
+    "sdlp",
+    "min_tlc",
+    "target_followed",
+)
 
 #: Columns every trial must have (finite); the others are optional and give NaN metrics when absent.
 REQUIRED_COLUMNS: tuple[str, ...] = ("t", "y", "theta", "tau_c")
@@ -72,6 +84,11 @@ class MetricParams(BaseModel):
     gap_filter_order: int = Field(2, ge=1, le=8, description="Butterworth order for the gap method")
     tau_das_cutoff_hz: float = Field(
         5.0, gt=0.0, description="low-pass cut-off on tau_das before the jerk is taken [Hz]"
+    )
+    conflict_floor_nm: float = Field(
+        0.1,
+        ge=0.0,
+        description="both |tau_c| and |tau_das| above this for a sample to count as a conflict [N*m]",
     )
     target_horizon_s: float = Field(
         8.0,
@@ -221,6 +238,35 @@ def target_followed(y_d: np.ndarray | None, seg: Segmentation, geom: LaneGeometr
     return float(np.mean(followed))
 
 
+def conflict_share(tau_c: np.ndarray, tau_das: np.ndarray | None, floor_nm: float) -> float:
+    """Share of the trial's time in which driver and assist push against each other [-].
+
+    A sample is in conflict when ``tau_c * tau_das < 0`` and both ``|tau_c|`` and ``|tau_das|``
+    exceed ``floor_nm`` [N*m] (so sensor noise around zero is no conflict). NaN without ``tau_das``.
+    """
+    if tau_das is None:
+        return float("nan")
+    opposed = (tau_c * tau_das < 0.0) & (np.abs(tau_c) > floor_nm) & (np.abs(tau_das) > floor_nm)
+    return float(np.mean(opposed))
+
+
+def assist_negative_work(tau_das: np.ndarray | None, ydot: np.ndarray | None, dt: float) -> float:
+    """The assist's negative pseudo-work over the trial, sum of min(0, tau_das ydot) dt [N*m^2] (<= 0).
+
+    ``tau_das * ydot`` is the assist's pseudo-power (Eq. 8's integrand); its negative part is the
+    assist braking the lateral motion the vehicle makes. NaN without ``tau_das`` or ``ydot``.
+    """
+    if tau_das is None or ydot is None:
+        return float("nan")
+    return float(np.sum(np.minimum(0.0, tau_das * ydot)) * dt)
+
+
+def sdlp(y: np.ndarray, seg: Segmentation, geom: LaneGeometry) -> float:
+    """SDLP: sample standard deviation (ddof 1) of the lateral position in straight regions [m]."""
+    y_straight = geom.sign * y[seg.straight]
+    return float(np.std(y_straight, ddof=1)) if y_straight.size > 1 else float("nan")
+
+
 def _per_lane_change(total: float, n_lc: int) -> float:
     return total / n_lc if n_lc else float("nan")
 
@@ -252,6 +298,9 @@ def _extras(cols: dict[str, np.ndarray], seg: Segmentation, geom: LaneGeometry, 
         "target_followed": target_followed(_usable(cols, "y_d"), seg, geom),
         "min_tlc": float(np.min(straight_tlc)) if straight_tlc.size else float("nan"),
         "n_marker_excursions": len(seg.excursions),
+        "conflict_share": conflict_share(cols["tau_c"], tau_das, p.conflict_floor_nm),
+        "assist_negative_work": assist_negative_work(tau_das, ydot, dt),
+        "sdlp": sdlp(cols["y"], seg, geom),
     }
 
 

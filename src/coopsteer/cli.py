@@ -21,7 +21,7 @@ except ImportError:  # pragma: no cover
     from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from coopsteer import __version__
-from coopsteer.codes import condition_error, is_condition
+from coopsteer.codes import CONDITIONS, condition_error, is_condition
 from coopsteer.config import Settings, load_config
 from coopsteer.errors import BAD_INPUT_EXIT, UserError, one_line, reports_errors
 
@@ -183,6 +183,9 @@ def study(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    conditions: Annotated[
+        str, typer.Option(help="comma-separated conditions: built-ins or file.py:function (balanced order)")
+    ] = ",".join(CONDITIONS),
     workers: Annotated[int, typer.Option(help="local worker processes (dask.distributed)")] = 1,
     scheduler: Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")] = None,
     config: ConfigOpt = None,
@@ -193,7 +196,8 @@ def study(
 
     at_least_one(participants=participants, workers=workers)
     check_folder(out)
-    plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed)
+    chosen = tuple(c.strip() for c in conditions.split(",") if c.strip())
+    plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed, chosen)
     summary = conduct_study(out, plan, workers=workers, scheduler=scheduler)
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "

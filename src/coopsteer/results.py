@@ -33,6 +33,8 @@ FIGURES = "figures"
 METRICS_CSV = "metrics.csv"
 TABLE2_CSV = "table2.csv"
 TABLE2_MD = "table2.md"
+CONFLICT_CSV = "conflict.csv"
+CONFLICT_MD = "conflict.md"
 STATS_CSV = "stats.csv"
 REPORT = "report.html"
 

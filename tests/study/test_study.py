@@ -145,7 +145,9 @@ def test_the_report_reads_as_a_page_a_colleague_can_use(study_dir):
 
     html = (study_dir / "report.html").read_text()
     page = check_report(html)
-    assert len(page.images) == 8  # Figs. 5 (two participants), 7-11 and the robustness figure
+    # Figs. 5 (two participants), 7-11, the five conflict metrics and the robustness figure
+    assert len(page.images) == 13
+    assert "Conflict between driver and assist" in html and (study_dir / "conflict.csv").is_file()
     for words in (
         "Summary",
         "Figure 1 (the paper's Fig. 5).",

@@ -17,6 +17,7 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from coopsteer import __version__
+from coopsteer.codes import CONDITIONS, condition_error, is_condition
 from coopsteer.config import ConfigError, Settings, check_seed
 from coopsteer.driver.population import Participant, sample
 from coopsteer.results import (
@@ -31,7 +32,7 @@ from coopsteer.results import (
 from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.sim.log import read_parquet
 from coopsteer.sim.run import Trial, TrialResult, run_trial
-from coopsteer.study.design import TrialSpec, design
+from coopsteer.study.design import TrialSpec, design, log_name
 
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -65,14 +66,31 @@ def check_scenario(settings: Settings, scenario: Scenario, source: str) -> None:
         )
 
 
+def check_conditions(conditions: tuple[str, ...]) -> None:
+    """Refuse an empty list, an unknown condition or one given twice (ConfigError naming it)."""
+    if not conditions:
+        raise ConfigError("--conditions is empty; give one or more, e.g. none,gain_tuned,tlc")
+    for c in conditions:
+        if not is_condition(c):
+            raise ConfigError(condition_error(c, "--conditions:"))
+    twice = sorted({c for c in conditions if conditions.count(c) > 1})
+    if twice:
+        raise ConfigError(f"--conditions gives {twice[0]} twice; give each condition once")
+    names = [log_name("", "", c) for c in conditions]
+    clash = sorted({c for c, n in zip(conditions, names, strict=True) if names.count(n) > 1})
+    if clash:
+        raise ConfigError(f"--conditions: {' and '.join(clash)} share a log name; rename one function")
+
+
 @dataclass(frozen=True)
 class StudyPlan:
-    """What a study is: settings, scenarios, participant count and seed."""
+    """What a study is: settings, scenarios, participant count, seed and the conditions compared."""
 
     settings: Settings
     scenarios: tuple[str, ...] = ("A", "B")
     n_participants: int = 5
     seed: int = 2015
+    conditions: tuple[str, ...] = CONDITIONS
 
     def __post_init__(self) -> None:
         """Check the plan before anything is written: seed, participant count, every scenario."""
@@ -81,6 +99,7 @@ class StudyPlan:
             raise ConfigError(f"a study needs at least one participant, not {self.n_participants}")
         if not self.scenarios:
             raise ConfigError("a study needs at least one scenario")
+        check_conditions(self.conditions)
         seen: dict[str, str] = {}
         for source in self.scenarios:
             scenario = load_scenario(source)
@@ -109,7 +128,7 @@ class StudyPlan:
             "n_participants": self.n_participants,
             "settings": self.settings.model_dump(mode="json"),
             "participants": [p.as_dict() for p in self.participants()],
-        }
+        } | ({} if self.conditions == CONDITIONS else {"conditions": list(self.conditions)})
 
 
 def prepare_folder(out: Path, plan: StudyPlan) -> dict:
@@ -241,7 +260,7 @@ def run_study(
     out = check_folder(out)
     manifest = prepare_folder(out, plan)
     participants = plan.participants()
-    specs = design(plan.scenario_names(), [p.id for p in participants], plan.seed)
+    specs = design(plan.scenario_names(), [p.id for p in participants], plan.seed, plan.conditions)
     manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
     manifest["provenance"] = provenance()
     write_json_atomic(out / MANIFEST, manifest)

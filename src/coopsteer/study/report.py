@@ -12,9 +12,12 @@ from pathlib import Path
 import pandas as pd
 
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics, repeated_measures, segment
+from coopsteer.analysis.metrics import CONFLICT_METRICS
 from coopsteer.analysis.stats import RESULT_COLUMNS
 from coopsteer.config import RoadConfig
 from coopsteer.results import (
+    CONFLICT_CSV,
+    CONFLICT_MD,
     FIGURES,
     LOGS,
     METRICS_CSV,
@@ -29,7 +32,7 @@ from coopsteer.study.claims import check_claims
 from coopsteer.study.figures import bar_chart, lane_change_courses
 from coopsteer.study.labels import condition_label, metric_label, ordered_conditions
 from coopsteer.study.lane_changes import lane_change_table
-from coopsteer.study.report_html import Figure, frame_html, write_report
+from coopsteer.study.report_html import Figure, frame_html, table2_html, write_report
 from coopsteer.study.robustness import write_robustness
 from coopsteer.study.table import paper_scenario_a, table2, table2_markdown
 
@@ -222,8 +225,41 @@ def build_outputs(folder: str | Path) -> Path:
     figdir = folder / FIGURES
     figdir.mkdir(exist_ok=True)
     figures = time_course_figures(logs, figdir, manifest) + bar_figures(table, stats, figdir)
+    conflict_section, conflict_figures = conflict_outputs(folder, per_trial, figdir)
     sections, more = findings(folder, per_trial)
-    return write_report(folder, manifest, per_trial, table, stats, figures + more, sections)
+    figures += conflict_figures + more
+    return write_report(folder, manifest, per_trial, table, stats, figures, [conflict_section, *sections])
+
+
+def conflict_outputs(folder: Path, per_trial: pd.DataFrame, figdir: Path) -> tuple[str, list[Figure]]:
+    """Write the conflict table (``conflict.csv``, ``conflict.md``) and one bar chart per metric.
+
+    The table is Table 2's layout (mean and SD over participants per scenario x condition) for
+    :data:`~coopsteer.analysis.metrics.CONFLICT_METRICS`: the share of time driver and assist push
+    against each other, the assist's negative pseudo-work, SDLP, minimum TLC and the share of
+    lane changes the target followed (definitions in ``docs/metrics.md``).
+
+    Returns
+    -------
+    section : str
+        The report's HTML section with the table.
+    figures : list of Figure
+        The bar charts with their captions.
+    """
+    chosen = [m for m in CONFLICT_METRICS if m in per_trial.columns]
+    table = table2(per_trial, chosen, METRIC_UNITS)
+    _write_csv(folder / CONFLICT_CSV, table)
+    write_text_atomic(folder / CONFLICT_MD, table2_markdown(table, chosen))
+    figures = []
+    for metric in chosen:
+        label = metric_label(metric, METRIC_UNITS[metric])
+        path = figdir / f"conflict_{metric}.png"
+        bar_chart(table, metric, label, f"{label}: mean ± SD per condition", path)
+        figures.append(
+            Figure(path, None, f"{label}, mean ± SD over participants per condition and scenario.")
+        )
+    section = "<h2>Conflict between driver and assist</h2>" + table2_html(table, chosen)
+    return section, figures
 
 
 def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Figure]]:

@@ -76,6 +76,7 @@ def _header(manifest: dict, per_trial: pd.DataFrame) -> list[str]:
     scenarios = sorted(per_trial["scenario"].unique())
     conditions = ordered_conditions(per_trial["condition"])
     people = per_trial["participant"].nunique()
+    order = "a row of a Williams Latin square" if "conditions" in manifest else "their own random order"
     when = ", ".join(
         x
         for x in (
@@ -92,7 +93,7 @@ def _header(manifest: dict, per_trial: pd.DataFrame) -> list[str]:
         f"<p>{len(per_trial)} trials: {people} participant{'s' if people != 1 else ''} × scenarios "
         f"{_e(', '.join(scenarios))} × "
         f"conditions {_e(', '.join(condition_label(c) for c in conditions))}, each participant driving every "
-        "condition in their own random order (within-subject design, Section 5.2 of Nishimura, Wada &amp; "
+        f"condition in {order} (within-subject design, Section 5.2 of Nishimura, Wada &amp; "
         "Sugiyama 2015). Scenario A is the calibration target and the paper's values are shown beside ours; "
         "the paper's Scenario B values are held out.</p>",
     ]

@@ -144,3 +144,25 @@ def test_loading_checks_the_return_value(tmp_path):
     )
     with pytest.raises(AssistError, match="return"):
         load_user_assist(f"{path}:f")
+
+
+def test_replay_runs_any_design_open_loop_by_its_law(tmp_path):
+    from coopsteer.logs.replay import replay
+
+    trial = Trial(Settings().with_condition("fdca"), sample(1, 3)[0], load_scenario("B"), 3, duration_s=20.0)
+    frame = run_trial(trial).to_pandas()
+    out = replay(frame, "fdca").frame
+    f = Settings().assist.fdca
+    law = f.loha_nm_per_rad * (f.k_y * (out.y_d - out.y) - f.k_psi * out.psi - out.theta)
+    assert np.abs(law).max() > 0.05
+    assert np.allclose(out.tau_das, law.clip(-3.0, 3.0), rtol=0, atol=1e-9)
+    user = replay(frame, f"{EXAMPLE}:my_assist").frame
+    want = 0.5 * ((user.y_d - user.y) - 0.8 * user.ydot)
+    assert np.allclose(user.tau_das, want.clip(-3.0, 3.0), rtol=0, atol=1e-9)
+
+
+def test_replay_refuses_an_unknown_condition(tmp_path):
+    log = tmp_path / "run.parquet"
+    assert invoke("run", "--scenario", "B", "--condition", "none", "--out", str(log)).exit_code == 0
+    result = invoke("replay", str(log), "--condition", "game", "--out", str(tmp_path / "r.parquet"))
+    assert result.exit_code == 2 and "'game' is not a condition" in result.output

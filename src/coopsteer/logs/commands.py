@@ -61,19 +61,22 @@ def export(
 def replay(
     log: Annotated[Path, typer.Argument(help="a log: coopsteer Parquet/MCAP, or foreign with --map")],
     map_: MapOpt = None,
-    condition: Annotated[str, typer.Option(help="assist to replay: none, gain_tuned or tlc")] = "gain_tuned",
+    condition: Annotated[
+        str, typer.Option(help="assist to replay: a built-in or file.py:function")
+    ] = "gain_tuned",
     out: Annotated[Path, typer.Option(help="Parquet of the replayed decisions")] = Path("replay.parquet"),
     plot: Annotated[Path | None, typer.Option(help="PNG of the Fig. 5-style replay figure")] = None,
     config: Annotated[Path | None, typer.Option("--config", "-c", help="settings TOML file")] = None,
 ):
     """Run the estimator and an assist's decisions OPEN LOOP on a recorded drive."""
-    from coopsteer.config import CONDITIONS, Settings, load_config
+    from coopsteer.codes import condition_error, is_condition
+    from coopsteer.config import Settings, load_config
     from coopsteer.logs.importer import file_hash, read_any
     from coopsteer.logs.replay import OPEN_LOOP_NOTE
     from coopsteer.logs.replay import replay as run_replay
 
-    if condition not in CONDITIONS:
-        raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
+    if not is_condition(condition):
+        raise UserError(condition_error(condition))
     settings = load_config(config) if config is not None else Settings()
     frame, meta = read_any(log, map_)
     source = {"path": str(log), "sha256": file_hash(Path(log)), "import": meta.get("import")}

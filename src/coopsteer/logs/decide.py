@@ -9,6 +9,9 @@ lane (Eqs. 13-14 or Eq. 15) -> the new command (Eq. 11, exact lag, saturated).
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from coopsteer._jit import jit
@@ -72,3 +75,48 @@ def decide(cond, w_c, ydot, y, psi, n_window, thresholds, gains, lane_geom, out)
         out[3, k] = lane_center(lane, width, side)
         out[4, k] = tau
         out[5, k] = tlc
+
+
+@numba.njit(nogil=True, error_model="numpy")
+def decide_design(update, m, p, s, signals, w_c, n_window, thresholds, lane_geom, out):
+    """Any design's ``update(m, p, s)`` open loop over one segment; fills ``out`` as :func:`decide`.
+
+    ``m``, ``p``, ``s`` are the measurement record and the design's own records (1-element
+    arrays); ``signals`` rows: t, y, ydot, psi, theta, theta_dot, yaw rate, tau_c, speed;
+    ``thresholds`` = (gamma1_sq, gamma2_sq, torque limit [N*m]). Not cached on disk: it is
+    compiled for each design it is given.
+    """
+    me = m[0]
+    g1, g2, max_tau = thresholds[0], thresholds[1], thresholds[2]
+    width, side, n_lanes = lane_geom[0], lane_geom[1], int(lane_geom[2])
+    rings = np.zeros((1, n_window + 1))
+    sample = np.zeros(1)
+    pos, count = 0, 0
+    n = signals.shape[1]
+    dt = (signals[0, n - 1] - signals[0, 0]) / max(n - 1, 1)
+    target = lane_of(signals[1, 0], width, side, n_lanes)
+    tau = 0.0
+    for k in range(n):
+        sample[0] = pseudo_power(tau, signals[2, k])
+        pos, count = window_push(rings, pos, count, sample)
+        w_das = rings[0, n_window] / count
+        me.t, me.dt_s = signals[0, k], dt
+        me.y, me.ydot, me.psi, me.theta = signals[1, k], signals[2, k], signals[3, k], signals[4, k]
+        me.theta_dot, me.yaw_rate, me.tau_c, me.speed_mps = (
+            signals[5, k],
+            signals[6, k],
+            signals[7, k],
+            signals[8, k],
+        )
+        me.lane_width_m, me.side, me.n_lanes = width, side, n_lanes
+        me.lane = lane_of(me.y, width, side, n_lanes)
+        me.target_lane, me.tau_das, me.w_c, me.w_das = target, tau, w_c[k], w_das
+        me.status = classify(w_c[k], w_das, g1, g2)
+        cmd, gain, target, _ = update(me, p[0], s[0])
+        tau = limit(cmd, max_tau) if math.isfinite(cmd) else 0.0
+        out[0, k] = me.status
+        out[1, k] = w_das
+        out[2, k] = gain
+        out[3, k] = lane_center(target, width, side)
+        out[4, k] = tau
+        out[5, k] = approaching_marker(me.y, me.ydot, width, side, n_lanes)[0]

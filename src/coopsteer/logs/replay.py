@@ -24,10 +24,10 @@ import pandas as pd
 
 from coopsteer import __version__
 from coopsteer.assist.gain import GAIN_FORMS
-from coopsteer.codes import Condition
+from coopsteer.codes import BUILTIN_CONDITIONS, CONDITIONS, Condition, condition_error, is_condition
 from coopsteer.config import Settings
 from coopsteer.estimation.cooperative import estimate_status, window_length
-from coopsteer.logs.decide import decide
+from coopsteer.logs.decide import decide, decide_design
 from coopsteer.model.lag import decay_factor
 from coopsteer.model.road import side_sign
 from coopsteer.sim.log import LogError, write_parquet
@@ -91,7 +91,30 @@ def _arguments(settings: Settings, dt: float):
     return thresholds, gains, lanes
 
 
-def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> pd.DataFrame:
+def design_records(condition: str, settings: Settings, dt: float):
+    """``(update, m, p, s)`` of a built-in design or a user assist ``file.py:name``, for replay.
+
+    ``m`` is a measurement record, ``p`` and ``s`` the design's own records (1-element arrays),
+    filled from ``settings`` for the step ``dt`` [s].
+    """
+    from coopsteer.assist.library import DESIGNS
+    from coopsteer.assist.measured import MEASURED_DTYPE
+    from coopsteer.assist.user import load_user_assist
+    from coopsteer.records import fill
+
+    m = np.zeros(1, MEASURED_DTYPE)
+    if condition in BUILTIN_CONDITIONS:
+        design = DESIGNS[Condition.from_key(condition)]
+        p, s = np.zeros(1, design.PARAMS_DTYPE), np.zeros(1, design.STATE_DTYPE)
+        fill(p[0], design.params(settings.assist, settings.vehicle.speed_mps, dt))
+        return design.update, m, p, s
+    user = load_user_assist(condition)
+    p, s = np.zeros(1, user.params_dtype), np.zeros(1, user.state_dtype)
+    fill(p[0], user.values(settings.assist.user.values))
+    return user.update, m, p, s
+
+
+def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: str) -> pd.DataFrame:
     t, y, ydot, tau_c = (_column(seg, n) for n in REQUIRED)
     psi = (
         _column(seg, "psi")
@@ -107,9 +130,31 @@ def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> p
         raise LogError(f"replay: {exc}") from None
     dt = float((t[-1] - t[0]) / (t.size - 1))
     out = np.empty((6, t.size))
-    decide(
-        int(cond), status.w_c, ydot, y, psi, window_length(est.window_s, dt), *_arguments(settings, dt), out
-    )
+    n_window = window_length(est.window_s, dt)
+    if cond in CONDITIONS:  # the paper's three: their own open-loop code, as before
+        decide(
+            int(Condition.from_key(cond)), status.w_c, ydot, y, psi, n_window, *_arguments(settings, dt), out
+        )
+    else:
+        theta = seg["theta"].to_numpy(float) if "theta" in seg else np.zeros_like(t)
+        signals = np.vstack(
+            [
+                t,
+                y,
+                ydot,
+                psi,
+                theta,
+                np.gradient(theta, t),
+                np.gradient(psi, t),
+                tau_c,
+                np.full_like(t, settings.vehicle.speed_mps),
+            ]
+        )
+        update, m, p, s = design_records(cond, settings, dt)
+        thresholds = np.array([est.gamma1_sq, est.gamma2_sq, settings.assist.max_torque_nm])
+        decide_design(
+            update, m, p, s, signals, status.w_c, n_window, thresholds, _arguments(settings, dt)[2], out
+        )
     frame = pd.DataFrame({"t": t, "y": y, "ydot": ydot, "psi": psi, "tau_c": tau_c})
     if "theta" in seg:
         frame["theta"] = seg["theta"].to_numpy(float)
@@ -122,17 +167,16 @@ def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: Condition) -> p
 
 
 def replay(frame: pd.DataFrame, condition: str, settings: Settings | None = None, source: dict | None = None):
-    """Replay ``condition`` ("none", "gain_tuned", "tlc") open loop on a log in our schema.
+    """Replay ``condition`` (a built-in or ``file.py:name``) open loop on a log in our schema.
 
     Returns a :class:`ReplayResult`: the recorded ``t, y, ydot, psi, tau_c, theta``, the
     replayed ``state, w_c, w_das, K, y_d, e, tau_das, tlc`` and ``recorded_state, recorded_K,
     recorded_y_d, recorded_tau_das`` (NaN where the log has none).
     """
     settings = settings or Settings()
-    try:
-        cond = Condition.from_key(condition)
-    except ValueError as exc:
-        raise LogError(f"--condition: {exc}") from None
+    if not is_condition(condition):
+        raise LogError(condition_error(condition))
+    cond = condition
     if len(frame) < 2:
         raise LogError(f"the log has {len(frame)} row(s); replay needs at least 2")
     key = next((c for c in ("segment", "trial") if c in frame.columns), None)
@@ -147,8 +191,8 @@ def replay(frame: pd.DataFrame, condition: str, settings: Settings | None = None
         "version": __version__,
         "open_loop": True,
         "note": OPEN_LOOP_NOTE,
-        "condition": cond.key,
-        "settings": settings.with_condition(cond.key).model_dump(mode="json"),
+        "condition": cond,
+        "settings": settings.with_condition(cond).model_dump(mode="json"),
         "source": source or {},
     }
     return ReplayResult(pd.concat(parts, ignore_index=True), meta)

@@ -78,13 +78,37 @@ BUILTIN_CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition if c != Con
 
 
 def is_condition(key: str) -> bool:
-    """Whether ``key`` names a condition: a built-in (``"fdca"``) or a user assist ``path.py:name``."""
+    """Return whether ``key`` names a condition.
+
+    Parameters
+    ----------
+    key : str
+        A built-in's key (``"fdca"``) or a user assist's ``path/to/file.py:function``.
+
+    Returns
+    -------
+    bool
+        True for a built-in or a ``.py`` path with a function name (not checked to exist).
+    """
     path, _, name = key.rpartition(":")
     return key in BUILTIN_CONDITIONS or (path.endswith(".py") and bool(name))
 
 
 def condition_error(key: str, option: str = "--condition") -> str:
-    """The one-line message for a ``key`` that is not a condition, naming the choices."""
+    """Return the one-line message for a ``key`` that is not a condition, naming the choices.
+
+    Parameters
+    ----------
+    key : str
+        What was given.
+    option : str
+        The option or setting it was given for, to start the message with.
+
+    Returns
+    -------
+    str
+        The message.
+    """
     return (
         f"{option} {key!r} is not a condition; use one of {', '.join(BUILTIN_CONDITIONS)} "
         "or path/to/assist.py:function"

@@ -67,7 +67,18 @@ def check_scenario(settings: Settings, scenario: Scenario, source: str) -> None:
 
 
 def check_conditions(conditions: tuple[str, ...]) -> None:
-    """Refuse an empty list, an unknown condition or one given twice (ConfigError naming it)."""
+    """Refuse an empty list, an unknown condition or one given twice.
+
+    Parameters
+    ----------
+    conditions : tuple of str
+        Built-in keys or user assists ``file.py:function``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the condition at fault and the fix; also when two user assists share a log name.
+    """
     if not conditions:
         raise ConfigError("--conditions is empty; give one or more, e.g. none,gain_tuned,tlc")
     for c in conditions:

@@ -60,3 +60,16 @@ def test_bad_condition_lists_are_refused(conditions, words):
 
 def test_every_builtin_is_a_study_condition():
     assert StudyPlan(Settings(), ("A",), 2, 1, BUILTIN_CONDITIONS).conditions == BUILTIN_CONDITIONS
+
+
+def test_study_refuses_a_bad_condition_list_in_one_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from coopsteer.cli import app
+
+    out = tmp_path / "study"
+    result = CliRunner().invoke(
+        app, ["study", "--conditions", "none,game", "--participants", "1", "--out", str(out)]
+    )
+    assert result.exit_code == 2 and "'game' is not a condition" in result.output
+    assert result.output.strip().count("\n") == 0 and not (out / "logs").exists()

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -119,6 +121,11 @@ def main_options(
 
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", "-c", help="settings TOML file")]
+WorkersOpt = Annotated[
+    int | None,
+    typer.Option(help="local worker processes (default: one per core above 48 trials, capped at the cores)"),
+]
+SchedulerOpt = Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")]
 
 
 @app.command()
@@ -177,6 +184,7 @@ def run(
 @app.command()
 @reports_errors
 def study(
+    ctx: typer.Context,
     out: Annotated[Path, typer.Option(help="study folder to write (resumed if it holds this study)")] = Path(
         "results"
     ),
@@ -186,23 +194,74 @@ def study(
     conditions: Annotated[
         str, typer.Option(help="comma-separated conditions: built-ins or file.py:function (balanced order)")
     ] = ",".join(CONDITIONS),
-    workers: Annotated[int, typer.Option(help="local worker processes (dask.distributed)")] = 1,
-    scheduler: Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")] = None,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    logs: Annotated[
+        str | None,
+        typer.Option(help="logs to keep: all, first (Figs. 5-6 only) or none; default all up to 60 trials"),
+    ] = None,
+    yes: Annotated[bool, typer.Option("--yes", help="run a large study without asking")] = False,
+    add_participants: Annotated[
+        int | None, typer.Option(help="extend the study in --out by this many participants")
+    ] = None,
     config: ConfigOpt = None,
 ):
     """Run the virtual user study and write its folder: logs, metrics, Table 2, figures, report."""
     from coopsteer.results import check_folder
-    from coopsteer.study.conduct import StudyPlan, conduct_study
+    from coopsteer.study.conduct import StudyPlan, conduct_study, extend_plan
 
-    at_least_one(participants=participants, workers=workers)
     check_folder(out)
-    chosen = tuple(c.strip() for c in conditions.split(",") if c.strip())
-    plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed, chosen)
-    summary = conduct_study(out, plan, workers=workers, scheduler=scheduler)
+    if add_participants is not None:
+        given = [n for n in ("participants", "seed", "scenarios", "conditions", "config") if _given(ctx, n)]
+        if given:
+            raise UserError(
+                f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
+            )
+        plan = extend_plan(out, add_participants)
+    else:
+        at_least_one(participants=participants)
+        chosen = tuple(c.strip() for c in conditions.split(",") if c.strip())
+        plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed, chosen)
+    with _one_line_warnings():
+        workers = _confirm_cost(plan, logs, workers, scheduler, yes)
+        summary = conduct_study(
+            out, plan, workers=workers, scheduler=scheduler, logs=logs, extending=add_participants is not None
+        )
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
         f"done). Report: {summary['report'].resolve()}"
     )
+
+
+@contextmanager
+def _one_line_warnings():
+    """Warnings (a capped worker count, ...) as one ``coopsteer:`` line each on stderr."""
+    with warnings.catch_warnings():
+        warnings.showwarning = lambda message, *args, **kwargs: typer.echo(f"coopsteer: {message}", err=True)
+        yield
+
+
+def _given(ctx: typer.Context, name: str) -> bool:
+    """Whether option ``name`` was given (on the command line or in the environment), not defaulted."""
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name != "DEFAULT"
+
+
+def _confirm_cost(plan, logs, workers, scheduler, yes) -> int | None:
+    """Bound the work: cap the workers at the cores, print the estimate, ask above the threshold."""
+    from coopsteer.study.conduct import estimate
+    from coopsteer.study.runner import IN_PROCESS_UP_TO, resolve_workers
+
+    n_trials = plan.n_participants * 3 * len(plan.scenarios)
+    n_workers = resolve_workers(n_trials, workers, scheduler)
+    cost = estimate(plan, logs, max(1, n_workers))
+    if cost.large and not yes and not sys.stdin.isatty():
+        raise UserError(f"this study is large ({cost}); add --yes to run it, or use fewer --participants")
+    if n_trials > IN_PROCESS_UP_TO:
+        typer.echo(f"{cost} on {scheduler or f'{n_workers} worker(s)'}", err=True)
+    if cost.large and not yes and not typer.confirm("run it?", err=True):
+        raise typer.Exit(1)
+    return None if scheduler else n_workers
 
 
 @app.command()
@@ -262,20 +321,116 @@ def sweep(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of every study in the sweep")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
-    workers: Annotated[int, typer.Option(help="local worker processes (dask.distributed)")] = 1,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
     config: ConfigOpt = None,
 ):
     """Repeat the study over values of one setting; see the effect on the paper's metrics."""
     from coopsteer.results import check_folder
     from coopsteer.study.sweep import parse_assignment, run_sweep
 
-    at_least_one(participants=participants, workers=workers)
+    at_least_one(participants=participants)
     check_folder(out)
     key, values = parse_assignment(set_)
-    table = run_sweep(
-        out, settings_from(config), key, values, scenario_list(scenarios), participants, seed, workers
-    )
+    with _one_line_warnings():
+        table = run_sweep(
+            out,
+            settings_from(config),
+            key,
+            values,
+            scenario_list(scenarios),
+            participants,
+            seed,
+            workers,
+            scheduler,
+        )
     typer.echo(f"{len(values)} studies, {len(table)} rows -> {(out / 'sweep.csv').resolve()}")
+
+
+@app.command()
+@reports_errors
+def sensitivity(
+    param: Annotated[
+        list[str], typer.Option(help="a setting and its range, table.field=low:high; repeatable")
+    ],
+    samples: Annotated[
+        int, typer.Option(help="Sobol' base samples N (a power of two); N*(D+2) points")
+    ] = 1024,
+    participants: Annotated[int, typer.Option(help="participants at every point")] = 5,
+    scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A",
+    seed: Annotated[int, typer.Option(help="seed of the points and the participants")] = 2015,
+    out: Annotated[Path, typer.Option(help="folder for points.parquet, sensitivity.csv and .png")] = Path(
+        "sensitivity"
+    ),
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    config: ConfigOpt = None,
+):
+    """Sobol' sensitivity (first order and total, with CIs) of the paper's metrics to settings."""
+    from coopsteer.study.sensitivity import parse_range, run_sensitivity
+
+    ranges = [parse_range(p) for p in param]
+    names = scenario_list(scenarios)
+    with _one_line_warnings():
+        table = run_sensitivity(
+            out,
+            settings_from(config),
+            ranges,
+            samples,
+            participants,
+            names,
+            seed,
+            workers=workers,
+            scheduler=scheduler,
+        )
+    top = table.dropna().sort_values("ST", ascending=False).head(5)
+    typer.echo(top.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    typer.echo(f"{len(table)} indices -> {(out / 'sensitivity.csv').resolve()}")
+
+
+@app.command()
+@reports_errors
+def power(
+    n: Annotated[
+        str, typer.Option("--n", help="participant counts to assess, e.g. 5,10,15,20")
+    ] = "5,10,15,20",
+    studies: Annotated[int, typer.Option(help="simulated experiments per count")] = 1000,
+    pool: Annotated[
+        int | None, typer.Option(help="virtual participants to draw from (default 4 x max n)")
+    ] = None,
+    alpha: Annotated[float, typer.Option(help="significance level, after Holm's correction")] = 0.05,
+    scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    seed: Annotated[int, typer.Option(help="seed of the pool and of the draws")] = 2015,
+    out: Annotated[Path, typer.Option(help="folder for the pool study, power.csv and power.png")] = Path(
+        "power"
+    ),
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    config: ConfigOpt = None,
+):
+    """Simulation-based power of the paper's comparisons for each participant count."""
+    from coopsteer.study.power import parse_counts, run_power
+
+    counts = parse_counts(n)
+    names = scenario_list(scenarios)
+    with _one_line_warnings():
+        table = run_power(
+            out,
+            settings_from(config),
+            names,
+            counts,
+            pool,
+            studies,
+            seed,
+            alpha,
+            workers=workers,
+            scheduler=scheduler,
+        )
+    wide = table[table["test"] == "paired_t"].pivot_table(
+        index=["scenario", "metric", "comparison"], columns="n", values="power"
+    )
+    typer.echo(wide.to_string(float_format=lambda v: f"{v:.2f}"))
+    typer.echo(f"power (paired t, Holm) -> {(out / 'power.csv').resolve()}")
 
 
 @app.command()

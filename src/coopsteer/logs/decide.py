@@ -25,8 +25,10 @@ from coopsteer.model.road import lane_center, lane_of
 
 
 @jit
-def decide(cond, w_c, ydot, y, psi, n_window, thresholds, gains, lane_geom, out):
-    """Run the assist open loop over one segment; fills ``out`` (rows: state, w_das, K, lane, tau_das, tlc).
+def decide(cond, w_c, ydot, y, psi, n_window, thresholds, gains, lane_geom, out, states):
+    """Run the assist open loop over one segment; fills ``states`` (int8, Table 1) and ``out``.
+
+    ``out`` rows: w_das, K, target lane centre y_d, tau_das, tlc.
 
     ``w_c`` is the contact torque's pseudo-work [N*m^2/s] (Eq. 6, from the recorded torque),
     ``ydot`` [m/s], ``y`` [m], ``psi`` [rad]; ``n_window`` the samples of Delta T.
@@ -69,16 +71,16 @@ def decide(cond, w_c, ydot, y, psi, n_window, thresholds, gains, lane_geom, out)
         if cond != Condition.NONE:
             e_p = preview_error(lane_center(lane, width, side) - y[k], psi[k], preview_m)
             tau = limit(lkas_torque(tau, gain, e_p, lag_a), max_tau)
-        out[0, k] = state
-        out[1, k] = w_das
-        out[2, k] = gain
-        out[3, k] = lane_center(lane, width, side)
-        out[4, k] = tau
-        out[5, k] = tlc
+        states[k] = state
+        out[0, k] = w_das
+        out[1, k] = gain
+        out[2, k] = lane_center(lane, width, side)
+        out[3, k] = tau
+        out[4, k] = tlc
 
 
 @numba.njit(nogil=True, error_model="numpy")
-def decide_design(update, m, p, s, signals, w_c, n_window, thresholds, lane_geom, out):
+def decide_design(update, m, p, s, signals, w_c, n_window, thresholds, lane_geom, out, states):
     """Any design's ``update(m, p, s)`` open loop over one segment; fills ``out`` as :func:`decide`.
 
     ``m``, ``p``, ``s`` are the measurement record and the design's own records (1-element
@@ -114,9 +116,9 @@ def decide_design(update, m, p, s, signals, w_c, n_window, thresholds, lane_geom
         me.status = classify(w_c[k], w_das, g1, g2)
         cmd, gain, target, _ = update(me, p[0], s[0])
         tau = limit(cmd, max_tau) if math.isfinite(cmd) else 0.0
-        out[0, k] = me.status
-        out[1, k] = w_das
-        out[2, k] = gain
-        out[3, k] = lane_center(target, width, side)
-        out[4, k] = tau
-        out[5, k] = approaching_marker(me.y, me.ydot, width, side, n_lanes)[0]
+        states[k] = me.status
+        out[0, k] = w_das
+        out[1, k] = gain
+        out[2, k] = lane_center(target, width, side)
+        out[3, k] = tau
+        out[4, k] = approaching_marker(me.y, me.ydot, width, side, n_lanes)[0]

@@ -21,7 +21,7 @@ from coopsteer import __version__
 from coopsteer.logs.align import align, derive_ydot
 from coopsteer.logs.mapping import Mapping, load_mapping, own_mapping
 from coopsteer.logs.readers import read_source
-from coopsteer.sim.log import COLUMNS, NAMES, LogError, read_log, write_table
+from coopsteer.sim.log import COLUMNS, NAMES, LogError, write_table
 
 
 @dataclass
@@ -109,14 +109,26 @@ def import_log(path: str | Path, mapping: Mapping | str | Path | None = None) ->
 def read_any(path: str | Path, mapping: Mapping | str | Path | None = None) -> tuple[pd.DataFrame, dict]:
     """A log in our schema: our Parquet/CSV as it is, anything else (or any log with a mapping) imported.
 
-    A ``segment`` column (a split import) becomes ``trial``, so the metrics score each segment
-    on its own.
+    Parameters
+    ----------
+    path : str or Path
+        Our Parquet or CSV log, a coopsteer MCAP or ROS 2 bag, or a foreign log.
+    mapping : Mapping or path, optional
+        Where each signal is; needed for a foreign log.
+
+    Returns
+    -------
+    tuple
+        The frame and its metadata. A ``segment`` column (a log split at gaps) becomes ``trial``,
+        so the metrics score each segment on its own.
     """
+    from coopsteer.analysis.own_logs import read_own_log
+
     path = Path(path)
-    ours = path.suffix.lower() in (".parquet", ".csv") and not path.is_dir()
-    if mapping is None and ours:
-        frame, meta = read_log(path)
-    elif mapping is None and path.suffix.lower() not in (".mcap",) and not path.is_dir():
+    suffix = path.suffix.lower()
+    if mapping is None and suffix in (".parquet", ".csv") and not path.is_dir():
+        frame, meta = read_own_log(path)
+    elif mapping is None and suffix != ".mcap" and not path.is_dir():
         raise LogError(f"{path} is not a coopsteer log; give a mapping file with --map (docs/log-format.md)")
     else:
         imported = import_log(path, mapping)

@@ -1,38 +1,61 @@
 """Running the virtual user study: every trial of the design, resumable and reproducible.
 
-A study folder holds ``manifest.json`` (settings, seed, participants, version), one log per
-trial in ``logs/`` (written atomically, so an interrupted trial leaves nothing behind), and
-the outputs of :func:`coopsteer.study.report.build_outputs`. Started again with the same
-settings, a study skips the trials whose logs are already there; with other settings it
-refuses, so nothing written is mixed up or lost.
+A study folder holds ``manifest.json`` (settings, seed, participants, version),
+``metrics.parquet`` (one row of metrics per finished trial, scored from the trial's arrays in
+memory and rewritten atomically as trials finish, so an interrupted study loses at most the
+last second of work), the logs the ``logs`` policy keeps in ``logs/`` (each written
+atomically), and the outputs of :func:`coopsteer.study.report.build_outputs`. Started again
+with the same settings, a study skips the trials whose rows are already there (and whose log,
+where the policy keeps one, exists); with other settings it refuses, so nothing written is
+mixed up or lost. :func:`extend_plan` grows a finished study by more participants.
+
+The trials run on :mod:`coopsteer.study.runner` (this process, local worker processes or a
+dask.distributed cluster); the rows are the same in every case.
 """
 
 from __future__ import annotations
 
+import os
 import re
-import tempfile
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+import pandas as pd
 
 from coopsteer import __version__
-from coopsteer.codes import CONDITIONS, condition_error, is_condition
-from coopsteer.config import ConfigError, Settings, check_seed
+from coopsteer.codes import condition_error, is_condition
+from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed, settings_from_dict
 from coopsteer.driver.population import Participant, sample
 from coopsteer.results import (
     LOGS,
     MANIFEST,
+    RUN_KEYS,
     check_folder,
     provenance,
     read_manifest,
-    same_study,
     write_json_atomic,
 )
 from coopsteer.scenario.traffic import Scenario, load_scenario
-from coopsteer.sim.log import read_parquet
 from coopsteer.sim.run import Trial, TrialResult, run_trial
 from coopsteer.study.design import TrialSpec, design, log_name
+from coopsteer.study.runner import Runner, TrialJob, track
+
+METRICS = "metrics.parquet"
+
+#: What ``logs`` keeps: every trial's log, those of the participants in Figs. 5-6, or none.
+LOG_POLICIES = ("all", "first", "none")
+
+#: Participants per scenario whose trials Figs. 5-6 show (the first ones of the population).
+SHOWN_PARTICIPANTS = 2
+
+#: Studies up to this many trials keep every log by default; larger ones keep the ``first``.
+ALL_LOGS_UP_TO = 60
+
+#: Seconds between two rewrites of ``metrics.parquet`` while trials finish.
+SAVE_EVERY_S = 1.0
+
 
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -126,46 +149,36 @@ class StudyPlan:
 
     def scenario_names(self) -> tuple[str, ...]:
         """The scenarios' own names (a file's ``name``), in the order given."""
-        return tuple(load_scenario(s).name for s in self.scenarios)
+        return tuple(self.loaded)
+
+    @cached_property
+    def loaded(self) -> dict[str, Scenario]:
+        """The scenarios by their own names, loaded once."""
+        return {s.name: s for s in map(load_scenario, self.scenarios)}
+
+    @cached_property
+    def people(self) -> tuple[Participant, ...]:
+        """The participants, drawn once."""
+        return tuple(sample(self.n_participants, self.seed, self.settings.driver))
 
     def participants(self) -> list[Participant]:
-        return sample(self.n_participants, self.seed, self.settings.driver)
+        """The participants (participant *i* is the same for every study size)."""
+        return list(self.people)
+
+    def specs(self) -> list[TrialSpec]:
+        """Every trial of the design, in driving order."""
+        return design(self.scenario_names(), [p.id for p in self.people], self.seed, self.conditions)
 
     def manifest(self) -> dict:
+        """The study's description as its manifest holds it."""
         return {
             "version": __version__,
             "seed": self.seed,
             "scenarios": list(self.scenarios),
             "n_participants": self.n_participants,
             "settings": self.settings.model_dump(mode="json"),
-            "participants": [p.as_dict() for p in self.participants()],
+            "participants": [p.as_dict() for p in self.people],
         } | ({} if self.conditions == CONDITIONS else {"conditions": list(self.conditions)})
-
-
-def prepare_folder(out: Path, plan: StudyPlan) -> dict:
-    """Check that ``out`` is new or holds this same study, and make its ``logs/``.
-
-    Parameters
-    ----------
-    out : Path
-        The study folder.
-    plan : StudyPlan
-        The study.
-
-    Returns
-    -------
-    dict
-        The study's manifest; :class:`ConfigError` if ``out`` holds another study.
-    """
-    old = read_manifest(out)
-    manifest = plan.manifest()
-    if old is not None and not same_study(old, manifest):
-        raise ConfigError(
-            f"{out} holds a study with other settings, seed or participants; "
-            "use another --out folder (or remove it) to run this one"
-        )
-    (out / LOGS).mkdir(parents=True, exist_ok=True)
-    return manifest
 
 
 def simulate_one(
@@ -200,55 +213,264 @@ def simulate_one(
     return run_trial(Trial(settings, person, scen, seed))
 
 
-def _done(path: Path) -> bool:
-    if not path.exists():
-        return False
-    try:
-        read_parquet(path)
-    except Exception:  # noqa: BLE001 - an unreadable log is simply redone
-        return False
-    return True
-
-
-def run_spec(plan: StudyPlan, spec: TrialSpec, participants: list[Participant], out: Path) -> Path:
-    """Simulate one trial of the design and write its log atomically.
+def default_logs(n_trials: int) -> str:
+    """Choose the ``logs`` policy when none is given.
 
     Parameters
     ----------
-    plan : StudyPlan
-        The study.
-    spec : TrialSpec
-        The trial.
-    participants : list of Participant
-        The study's sampled participants.
-    out : Path
-        The study folder.
+    n_trials : int
+        Trials in the study.
 
     Returns
     -------
-    Path
-        The log written.
+    str
+        ``"all"`` up to :data:`ALL_LOGS_UP_TO` trials, else ``"first"``.
     """
-    scenario = load_scenario(plan.scenarios[plan.scenario_names().index(spec.scenario)])
-    trial = Trial(
-        plan.settings.with_condition(spec.condition),
-        participants[spec.participant_index],
-        scenario,
-        plan.seed,
-    )
-    result = run_trial(trial)
-    result.meta.update(position=spec.position)
-    return result.save(out / LOGS / spec.log_name)
+    return "all" if n_trials <= ALL_LOGS_UP_TO else "first"
+
+
+def check_logs(logs: str | None, n_trials: int) -> str:
+    """Check a ``logs`` policy (ConfigError if it is none of :data:`LOG_POLICIES`).
+
+    Parameters
+    ----------
+    logs : str or None
+        The policy asked for; None for :func:`default_logs`.
+    n_trials : int
+        Trials in the study.
+
+    Returns
+    -------
+    str
+        The policy to use.
+    """
+    logs = logs or default_logs(n_trials)
+    if logs not in LOG_POLICIES:
+        raise ConfigError(f"--logs {logs!r} is not a policy; use one of {', '.join(LOG_POLICIES)}")
+    return logs
+
+
+def _comparable(manifest: dict) -> dict:
+    return {k: v for k, v in manifest.items() if k not in (*RUN_KEYS, "logs")}
+
+
+def check_study(out: Path, plan: StudyPlan, extending: bool = False) -> dict | None:
+    """Refuse ``out`` unless it is new or holds this study; nothing is written.
+
+    Parameters
+    ----------
+    out : Path
+        The study folder.
+    plan : StudyPlan
+        The study.
+    extending : bool
+        Accept a folder holding the study of this plan's first participants
+        (:func:`extend_plan`).
+
+    Returns
+    -------
+    dict or None
+        The folder's manifest, or None for a new folder; ConfigError for another study.
+    """
+    old = read_manifest(out)
+    if old is None:
+        if extending:
+            raise ConfigError(f"{out} holds no study to extend; run `coopsteer study --out {out}` first")
+        return None
+    new = _comparable(plan.manifest())
+    if extending:
+        new["participants"] = new["participants"][: len(old.get("participants", []))]
+        new["n_participants"] = old.get("n_participants")
+    if _comparable(old) != new:
+        raise ConfigError(
+            f"{out} holds a study with other settings, seed or participants; "
+            "use another --out folder (or remove it) to run this one"
+        )
+    return old
+
+
+def prepare_folder(out: Path, plan: StudyPlan, extending: bool = False) -> dict:
+    """Check ``out`` (:func:`check_study`) and make its ``logs/``.
+
+    Parameters
+    ----------
+    out : Path
+        The study folder.
+    plan : StudyPlan
+        The study.
+    extending : bool
+        See :func:`check_study`.
+
+    Returns
+    -------
+    dict
+        The study's manifest.
+    """
+    check_study(out, plan, extending)
+    (out / LOGS).mkdir(parents=True, exist_ok=True)
+    return plan.manifest()
+
+
+def extend_plan(out: str | Path, more: int) -> StudyPlan:
+    """Plan the study in ``out`` with ``more`` participants added (the first ones unchanged).
+
+    Parameters
+    ----------
+    out : str or Path
+        A study folder.
+    more : int
+        Participants to add, 1 or more.
+
+    Returns
+    -------
+    StudyPlan
+        The study's settings, scenarios and seed with ``n_participants + more`` participants.
+    """
+    out = Path(out)
+    if more < 1:
+        raise ConfigError(f"--add-participants {more} must be 1 or more")
+    old = read_manifest(out)
+    if old is None:
+        raise ConfigError(f"{out} holds no study to extend; run `coopsteer study --out {out}` first")
+    try:
+        settings = settings_from_dict(old["settings"])
+        conditions = tuple(old.get("conditions", CONDITIONS))
+        n = int(old["n_participants"]) + more
+        return StudyPlan(settings, tuple(old["scenarios"]), n, old["seed"], conditions)
+    except (KeyError, TypeError) as exc:
+        raise ConfigError(f"{out / MANIFEST} lacks {exc}; it is not a study manifest") from None
+
+
+def trial_key(scenario: str, participant: str, condition: str) -> str:
+    """Key one trial's row; the keys order the rows as the log file names sort.
+
+    Parameters
+    ----------
+    scenario, participant, condition : str
+        The trial's scenario name, participant id and condition.
+
+    Returns
+    -------
+    str
+        ``scenario-participant-condition``.
+    """
+    return f"{scenario}-{participant}-{condition}"
+
+
+@dataclass
+class MetricsStore:
+    """Rows of metrics in a Parquet file, rewritten atomically at most every :data:`SAVE_EVERY_S`.
+
+    A row's key is its ``keys`` columns joined by ``-`` (for a study: scenario, participant,
+    condition, which sorts as the log file names do).
+    """
+
+    path: Path
+    keys: tuple[str, ...] = ("scenario", "participant", "condition")
+    rows: dict[str, dict] = field(default_factory=dict)
+    saved_at: float = 0.0
+    unsaved: bool = False
+    save_s: float = 0.0
+
+    @classmethod
+    def load(cls, folder: Path, name: str = METRICS, keys: tuple[str, ...] | None = None) -> MetricsStore:
+        """The rows already in ``folder / name`` (none if it is missing or unreadable)."""
+        store = cls(folder / name) if keys is None else cls(folder / name, keys)
+        try:
+            frame = pd.read_parquet(store.path)
+        except (OSError, ValueError):
+            return store
+        for row in frame.to_dict("records"):
+            store.rows[store.key(row)] = row
+        return store
+
+    def key(self, row: dict) -> str:
+        return "-".join(str(row[k]) for k in self.keys)
+
+    def add(self, row: dict) -> None:
+        self.rows[self.key(row)] = row
+        self.unsaved = True
+        # at most every SAVE_EVERY_S, and rarely enough that rewriting takes < 5 % of the time
+        if time.monotonic() - self.saved_at >= max(SAVE_EVERY_S, 20 * self.save_s):
+            self.save()
+
+    def frame(self) -> pd.DataFrame:
+        """The rows in key order (the order of the log file names)."""
+        return pd.DataFrame([self.rows[k] for k in sorted(self.rows)])
+
+    def save(self) -> None:
+        """Write the rows to a temporary file beside ``metrics.parquet``, then rename it."""
+        if not self.rows:
+            return
+        start = time.monotonic()
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        self.frame().to_parquet(tmp, index=False)
+        os.replace(tmp, self.path)
+        self.saved_at, self.unsaved = time.monotonic(), False
+        self.save_s = self.saved_at - start
+
+
+@dataclass(frozen=True)
+class _Design:
+    """The plan's trials with what a job needs: loaded scenarios and settings per condition."""
+
+    plan: StudyPlan
+    out: Path
+    logs: str
+
+    @property
+    def scenarios(self) -> dict[str, Scenario]:
+        return self.plan.loaded
+
+    @cached_property
+    def settings(self) -> dict[str, Settings]:
+        return {c: self.plan.settings.with_condition(c) for c in self.plan.conditions}
+
+    def key(self, spec: TrialSpec) -> str:
+        return trial_key(spec.scenario, spec.participant, spec.condition)
+
+    def keeps_log(self, spec: TrialSpec) -> bool:
+        return self.logs == "all" or (self.logs == "first" and spec.participant_index < SHOWN_PARTICIPANTS)
+
+    def done(self, spec: TrialSpec, store: MetricsStore) -> bool:
+        row = store.rows.get(self.key(spec))
+        if row is None:
+            return False
+        return not self.keeps_log(spec) or (self.out / LOGS / spec.log_name).exists()
+
+    def job(self, spec: TrialSpec) -> TrialJob:
+        scenario = self.scenarios[spec.scenario]
+        labels = {
+            "scenario": scenario.name,
+            "participant": spec.participant,
+            "condition": spec.condition,
+            "position": spec.position,
+        }
+        log = str(self.out / LOGS / spec.log_name) if self.keeps_log(spec) else None
+        return TrialJob(
+            self.settings[spec.condition],
+            self.plan.people[spec.participant_index],
+            scenario,
+            self.plan.seed,
+            labels,
+            log,
+        )
 
 
 def run_study(
-    out: str | Path, plan: StudyPlan, progress: bool = True, workers: int = 1, scheduler: str | None = None
+    out: str | Path,
+    plan: StudyPlan,
+    progress: bool = True,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    logs: str | None = None,
+    chunk: int | None = None,
+    extending: bool = False,
 ) -> dict:
-    """Run every trial not yet in ``out`` and write the manifest.
+    """Run every trial not yet in ``out``; write the manifest and ``metrics.parquet``.
 
-    ``workers > 1`` runs trials in that many local processes, and ``scheduler`` (an address
-    such as ``tcp://host:8786``) on an existing dask.distributed cluster; either way each
-    trial writes its own log atomically, so the result is the same as a serial run.
+    The folder is checked and the runner started (or its scheduler reached) before anything
+    is written; the rows stream into ``metrics.parquet`` as trials finish.
 
     Parameters
     ----------
@@ -257,11 +479,18 @@ def run_study(
     plan : StudyPlan
         The study.
     progress : bool
-        Show a progress bar.
-    workers : int
-        Local worker processes.
+        Show a progress bar with ETA.
+    workers : int, optional
+        Local worker processes (:func:`coopsteer.study.runner.run_trials`; default by size).
     scheduler : str, optional
         Address of a dask.distributed scheduler.
+    logs : str, optional
+        One of :data:`LOG_POLICIES`; default the policy the folder's study ran with, else
+        :func:`default_logs`.
+    chunk : int, optional
+        Trials per task (default :func:`coopsteer.study.runner.default_chunk`).
+    extending : bool
+        Accept a folder holding this plan's first participants (:func:`extend_plan`).
 
     Returns
     -------
@@ -269,60 +498,144 @@ def run_study(
         ``trials``, ``simulated`` (now) and ``skipped`` (already done).
     """
     out = check_folder(out)
-    manifest = prepare_folder(out, plan)
-    participants = plan.participants()
-    specs = design(plan.scenario_names(), [p.id for p in participants], plan.seed, plan.conditions)
-    manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
-    manifest["provenance"] = provenance()
-    write_json_atomic(out / MANIFEST, manifest)
-    todo = [s for s in specs if not _done(out / LOGS / s.log_name)]
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    with Progress(*columns, disable=not progress, transient=True) as bar:
-        task = bar.add_task("simulating trials", total=len(specs), completed=len(specs) - len(todo))
-        if workers > 1 or scheduler:
-            _run_distributed(plan, todo, participants, out, workers, scheduler, lambda: bar.advance(task))
-        else:
-            for spec in todo:
-                bar.update(task, description=f"{spec.scenario} {spec.participant} {spec.condition}")
-                run_spec(plan, spec, participants, out)
-                bar.advance(task)
+    specs = plan.specs()
+    old = check_study(out, plan, extending)
+    logs = check_logs(logs or (old or {}).get("logs"), len(specs))
+    cells = _Design(plan, out, logs)
+    store = MetricsStore.load(out)
+    todo = [s for s in specs if not cells.done(s, store)]
+    with Runner(len(todo), workers, scheduler) as runner:
+        manifest = prepare_folder(out, plan, extending)
+        manifest["logs"] = logs
+        manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
+        manifest["provenance"] = provenance()
+        write_json_atomic(out / MANIFEST, manifest)
+        try:
+            _simulate(runner, cells, todo, store, len(specs), progress, chunk)
+        finally:
+            if store.unsaved:
+                store.save()
     return {"trials": len(specs), "simulated": len(todo), "skipped": len(specs) - len(todo)}
 
 
-def _run_distributed(plan, todo, participants, out, workers, scheduler, advance) -> None:
-    """Submit the trials to a dask.distributed cluster (local processes unless ``scheduler``)."""
-    from dask.distributed import Client, LocalCluster, as_completed
+def _simulate(runner, cells: _Design, todo, store: MetricsStore, total: int, progress: bool, chunk) -> None:
+    """Run ``todo`` on ``runner`` and stream each row into ``store``, with a progress bar and ETA."""
+    jobs = [cells.job(spec) for spec in todo]
 
-    scratch = tempfile.TemporaryDirectory(prefix="coopsteer-dask-")  # removed after, unlike dask's own
-    if scheduler:
-        client = Client(scheduler)
-        cluster = None
-    else:
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=40,
-            local_directory=scratch.name,
+    def label(item) -> str:
+        spec = todo[item[0]]
+        return f"{spec.scenario} {spec.participant} {spec.condition}"
+
+    rows = track(runner.map(jobs, chunk), total, total - len(todo), label, progress)
+    for i, row in rows:
+        store.add({**row, "log": f"logs/{todo[i].log_name}" if jobs[i].log_path else ""})
+
+
+#: Steps simulated and scored per second by one worker (``benchmarks/bench_study.py``, rounded down).
+STEPS_PER_S = 5.0e6
+
+#: Bytes of a kept log per logged row (zstd, byte-stream-split floats: 4.1 MB for 45,076 rows).
+LOG_BYTES_PER_ROW = 92
+
+#: A study estimated above either of these needs ``--yes`` (or an answer at the prompt).
+CONFIRM_ABOVE_S = 1800.0
+CONFIRM_ABOVE_BYTES = 20e9
+
+
+def expected_duration_s(scenario: Scenario, speed_kph: float) -> float:
+    """Estimate the simulated time a scenario lasts: passing its farthest slower vehicle, then settling.
+
+    Each vehicle at ``x_m`` driving at ``v`` is passed ``passed_margin_m`` behind after
+    ``(x_m + passed_margin_m) / (V - v)``; a scenario whose vehicles are never passed lasts
+    ``max_duration_s``. (Within 5 % of the simulated A and B.)
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    speed_kph : float
+        The host's speed V [km/h].
+
+    Returns
+    -------
+    float
+        Duration [s], ``settle_s`` included.
+    """
+    speed = speed_kph / 3.6
+    margin = scenario.passed_margin_m
+    times = [(v.x_m + margin) / (speed - v.speed_kph / 3.6) for v in scenario.vehicle]
+    if any(v.speed_kph / 3.6 >= speed for v in scenario.vehicle if v.beside_host is None):
+        return scenario.max_duration_s
+    return min(scenario.max_duration_s, max([0.0, *(t for t in times if t > 0)]) + scenario.settle_s)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Say what a study will cost: trials, steps, wall time [s] and disk for its logs [bytes]."""
+
+    trials: int
+    steps: int
+    seconds: float
+    log_bytes: float
+
+    @property
+    def large(self) -> bool:
+        return self.seconds > CONFIRM_ABOVE_S or self.log_bytes > CONFIRM_ABOVE_BYTES
+
+    def __str__(self) -> str:
+        minutes = self.seconds / 60
+        when = f"{self.seconds:.0f} s" if minutes < 2 else f"{minutes:.0f} min"
+        when = when if minutes < 120 else f"{minutes / 60:.1f} h"
+        return (
+            f"{self.trials:,} trials, {self.steps / 1e9:.2f} billion steps: about {when} "
+            f"and {_size(self.log_bytes)} of logs"
         )
-        client = Client(cluster)
-    try:
-        futures = [client.submit(run_spec, plan, spec, participants, out, pure=False) for spec in todo]
-        for future in as_completed(futures):
-            future.result()
-            advance()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-        scratch.cleanup()
+
+
+def _size(n_bytes: float) -> str:
+    return f"{n_bytes / 1e9:.1f} GB" if n_bytes >= 1e9 else f"{n_bytes / 1e6:.0f} MB"
+
+
+def estimate(plan: StudyPlan, logs: str | None = None, workers: int = 1) -> Estimate:
+    """Estimate the cost of running the whole of ``plan``; arithmetic only, instant for any size.
+
+    Parameters
+    ----------
+    plan : StudyPlan
+        The study.
+    logs : str, optional
+        The logs policy (:func:`check_logs`).
+    workers : int
+        Workers running the trials.
+
+    Returns
+    -------
+    Estimate
+        Trials, steps, wall time [s] and disk for the logs [bytes].
+    """
+    n, k = plan.n_participants, len(plan.conditions)
+    logs = check_logs(logs, n * k * len(plan.scenarios))
+    kept = {"all": n, "first": min(n, SHOWN_PARTICIPANTS), "none": 0}[logs]
+    sim = plan.settings.sim
+    steps = rows = 0
+    for scenario in plan.loaded.values():
+        per_trial = expected_duration_s(scenario, plan.settings.vehicle.speed_kph) / sim.dt_s
+        steps += int(per_trial) * n * k
+        rows += int(per_trial / sim.log_every) * kept * k
+    trials = n * k * len(plan.scenarios)
+    return Estimate(trials, steps, steps / (STEPS_PER_S * max(1, workers)), rows * LOG_BYTES_PER_ROW)
 
 
 def conduct_study(
-    out: str | Path, plan: StudyPlan, workers: int = 1, scheduler: str | None = None, progress: bool = True
+    out: str | Path,
+    plan: StudyPlan,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    logs: str | None = None,
+    extending: bool = False,
 ) -> dict:
-    """Run the study into ``out`` and write its outputs (``coopsteer study``); the summary and report path.
+    """Run the study into ``out`` and write its outputs (``coopsteer study``).
 
     Parameters
     ----------
@@ -330,12 +643,16 @@ def conduct_study(
         The study folder: new, or holding this same study (then only missing trials run).
     plan : StudyPlan
         Settings, scenarios, participants and seed.
-    workers : int
-        Local worker processes (1: this process).
+    workers : int, optional
+        Local worker processes (default: one per core above 48 trials, else this process).
     scheduler : str, optional
         Address of a dask.distributed scheduler to run the trials on.
     progress : bool
         Show a progress bar.
+    logs : str, optional
+        Which logs to keep (:data:`LOG_POLICIES`).
+    extending : bool
+        Grow the study in ``out`` to ``plan`` (see :func:`extend_plan`).
 
     Returns
     -------
@@ -344,5 +661,7 @@ def conduct_study(
     """
     from coopsteer.study.report import build_outputs
 
-    summary = run_study(out, plan, progress=progress, workers=workers, scheduler=scheduler)
+    summary = run_study(
+        out, plan, progress=progress, workers=workers, scheduler=scheduler, logs=logs, extending=extending
+    )
     return summary | {"report": build_outputs(out)}

@@ -14,7 +14,7 @@ import pandas as pd
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, metrics, repeated_measures, segment
 from coopsteer.analysis.metrics import CONFLICT_METRICS
 from coopsteer.analysis.stats import RESULT_COLUMNS
-from coopsteer.config import RoadConfig
+from coopsteer.config import road_of
 from coopsteer.results import (
     CONFLICT_CSV,
     CONFLICT_MD,
@@ -41,11 +41,6 @@ BAR_FIGURES = {7: "rms_e", 8: "rms_tau_c", 9: "max_abs_tau_c", 10: "srr", 11: "m
 TIME_COURSE_FIGURES = {"A": 5, "B": 6}
 
 
-def _road(meta: dict) -> tuple[float, str]:
-    road, default = meta.get("settings", {}).get("road", {}), RoadConfig()
-    return road.get("lane_width_m", default.lane_width_m), road.get("traffic_side", default.traffic_side)
-
-
 def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     """Score every log of a study folder.
 
@@ -64,7 +59,7 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     rows, logs = [], {}
     for path in sorted((folder / LOGS).glob("*.parquet")):
         frame, meta = read_parquet(path)
-        width, side = _road(meta)
+        width, side = road_of(meta)
         row = metrics(frame, lane_width_m=width, traffic_side=side)
         key = (meta.get("scenario"), meta.get("participant"), meta.get("condition"))
         for i, (name, value) in enumerate(zip(("scenario", "participant", "condition"), key, strict=True)):
@@ -78,6 +73,35 @@ def score_logs(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
     if not rows:
         raise LogError(f"{folder / LOGS} holds no trial logs; run the study or drive first")
     return pd.concat(rows, ignore_index=True), logs
+
+
+def study_rows(folder: Path) -> tuple[pd.DataFrame, dict[tuple, pd.DataFrame]]:
+    """Read the per-trial rows and the logs the figures show.
+
+    A virtual study's rows are its ``metrics.parquet`` (scored in memory while it ran); only the
+    logs of the first participants per scenario, where kept, are read for Figs. 5-6. A folder
+    without it (a session of real drives) is scored from its logs (:func:`score_logs`).
+
+    Parameters
+    ----------
+    folder : Path
+        A study or session folder.
+
+    Returns
+    -------
+    tuple of (pandas.DataFrame, dict)
+        The rows (as ``metrics.csv``) and the shown logs by (scenario, participant, condition).
+    """
+    path = folder / "metrics.parquet"
+    if not path.exists():
+        return score_logs(folder)
+    per_trial = pd.read_parquet(path)
+    logs = {}
+    for scen, group in per_trial.groupby("scenario", sort=True):
+        shown = sorted(group.loc[group["log"] != "", "participant"].unique())[:2]
+        for row in group[group["participant"].isin(shown)].itertuples():
+            logs[(scen, row.participant, row.condition)] = read_parquet(folder / row.log)[0]
+    return per_trial, logs
 
 
 def first_crossing(frame: pd.DataFrame, meta: dict) -> float | None:
@@ -95,7 +119,7 @@ def first_crossing(frame: pd.DataFrame, meta: dict) -> float | None:
     float or None
         The crossing time, or None if the trial has no lane change.
     """
-    width, side = _road(meta)
+    width, side = road_of(meta)
     seg = segment(frame, lane_width_m=width, traffic_side=side)
     return seg.lane_changes[0].t_cross if seg.lane_changes else None
 
@@ -214,7 +238,7 @@ def build_outputs(folder: str | Path) -> Path:
     """
     folder = Path(folder)
     manifest = read_manifest(folder) or {}
-    per_trial, logs = score_logs(folder)
+    per_trial, logs = study_rows(folder)
     _write_csv(folder / METRICS_CSV, per_trial)
     extra = [m for m in METRIC_UNITS if m not in PAPER_METRICS and m in per_trial.columns]
     table = table2(per_trial, list(PAPER_METRICS) + extra, METRIC_UNITS)
@@ -279,6 +303,11 @@ def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Fig
     figures : list of Figure
         The robustness figure with its caption.
     """
+    if "log" in per_trial.columns:  # the findings read logs: those the study kept (--logs)
+        per_trial = per_trial[per_trial["log"].fillna("") != ""]
+    if per_trial.empty:
+        note = "<p>Robustness and the paper's findings are not shown: they read the trials' logs, "
+        return [note + "and this study kept none (<code>--logs none</code>).</p>"], []
     events = lane_change_table(folder, per_trial)
     followed, drivers, figure = write_robustness(folder, events)
     parts = ["<h2>Robustness: lane changes the assist followed</h2>", frame_html(followed)]

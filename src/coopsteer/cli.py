@@ -23,7 +23,8 @@ except ImportError:  # pragma: no cover
     from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from coopsteer import __version__
-from coopsteer.config import CONDITIONS, Settings, load_config
+from coopsteer.codes import CONDITIONS, condition_error, is_condition
+from coopsteer.config import Settings, load_config
 from coopsteer.errors import BAD_INPUT_EXIT, UserError, one_line, reports_errors
 
 
@@ -131,7 +132,9 @@ SchedulerOpt = Annotated[str | None, typer.Option(help="address of a dask.distri
 @reports_errors
 def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
-    condition: Annotated[str, typer.Option(help="none, gain_tuned or tlc")] = "gain_tuned",
+    condition: Annotated[
+        str, typer.Option(help="a built-in assist (none, gain_tuned, tlc, fdca, ...) or file.py:function")
+    ] = "gain_tuned",
     participant: Annotated[
         str, typer.Option(help="participant of the sampled population: its number (2) or id (P02)")
     ] = "1",
@@ -150,8 +153,8 @@ def run(
     from coopsteer.sim.plot import FIGURE_SUFFIXES
     from coopsteer.study.conduct import simulate_one
 
-    if condition not in CONDITIONS:
-        raise UserError(f"--condition {condition!r} is not a condition; use one of {', '.join(CONDITIONS)}")
+    if not is_condition(condition):
+        raise UserError(condition_error(condition))
     number = participant_number(participant)
     if format_ not in ("parquet", "mcap"):
         raise UserError(f"--format {format_!r} is not a log format; use parquet or mcap")
@@ -188,6 +191,9 @@ def study(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    conditions: Annotated[
+        str, typer.Option(help="comma-separated conditions: built-ins or file.py:function (balanced order)")
+    ] = ",".join(CONDITIONS),
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
     logs: Annotated[
@@ -206,7 +212,7 @@ def study(
 
     check_folder(out)
     if add_participants is not None:
-        given = [n for n in ("participants", "seed", "scenarios", "config") if _given(ctx, n)]
+        given = [n for n in ("participants", "seed", "scenarios", "conditions", "config") if _given(ctx, n)]
         if given:
             raise UserError(
                 f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
@@ -214,7 +220,8 @@ def study(
         plan = extend_plan(out, add_participants)
     else:
         at_least_one(participants=participants)
-        plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed)
+        chosen = tuple(c.strip() for c in conditions.split(",") if c.strip())
+        plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed, chosen)
     with _one_line_warnings():
         workers = _confirm_cost(plan, logs, workers, scheduler, yes)
         summary = conduct_study(

@@ -77,6 +77,44 @@ CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
 BUILTIN_CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition if c != Condition.USER)
 
 
+def is_condition(key: str) -> bool:
+    """Return whether ``key`` names a condition.
+
+    Parameters
+    ----------
+    key : str
+        A built-in's key (``"fdca"``) or a user assist's ``path/to/file.py:function``.
+
+    Returns
+    -------
+    bool
+        True for a built-in or a ``.py`` path with a function name (not checked to exist).
+    """
+    path, _, name = key.rpartition(":")
+    return key in BUILTIN_CONDITIONS or (path.endswith(".py") and bool(name))
+
+
+def condition_error(key: str, option: str = "--condition") -> str:
+    """Return the one-line message for a ``key`` that is not a condition, naming the choices.
+
+    Parameters
+    ----------
+    key : str
+        What was given.
+    option : str
+        The option or setting it was given for, to start the message with.
+
+    Returns
+    -------
+    str
+        The message.
+    """
+    return (
+        f"{option} {key!r} is not a condition; use one of {', '.join(BUILTIN_CONDITIONS)} "
+        "or path/to/assist.py:function"
+    )
+
+
 def condition_label(key: str) -> str:
     """Return the label of a condition in figures: a built-in's name, or a user assist's own.
 

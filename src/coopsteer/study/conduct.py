@@ -25,6 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from coopsteer import __version__
+from coopsteer.codes import condition_error, is_condition
 from coopsteer.config import CONDITIONS, ConfigError, Settings, check_seed, settings_from_dict
 from coopsteer.driver.population import Participant, sample
 from coopsteer.results import (
@@ -38,7 +39,7 @@ from coopsteer.results import (
 )
 from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.sim.run import Trial, TrialResult, run_trial
-from coopsteer.study.design import TrialSpec, design
+from coopsteer.study.design import TrialSpec, design, log_name
 from coopsteer.study.runner import Runner, TrialJob, track
 
 METRICS = "metrics.parquet"
@@ -88,14 +89,42 @@ def check_scenario(settings: Settings, scenario: Scenario, source: str) -> None:
         )
 
 
+def check_conditions(conditions: tuple[str, ...]) -> None:
+    """Refuse an empty list, an unknown condition or one given twice.
+
+    Parameters
+    ----------
+    conditions : tuple of str
+        Built-in keys or user assists ``file.py:function``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the condition at fault and the fix; also when two user assists share a log name.
+    """
+    if not conditions:
+        raise ConfigError("--conditions is empty; give one or more, e.g. none,gain_tuned,tlc")
+    for c in conditions:
+        if not is_condition(c):
+            raise ConfigError(condition_error(c, "--conditions:"))
+    twice = sorted({c for c in conditions if conditions.count(c) > 1})
+    if twice:
+        raise ConfigError(f"--conditions gives {twice[0]} twice; give each condition once")
+    names = [log_name("", "", c) for c in conditions]
+    clash = sorted({c for c, n in zip(conditions, names, strict=True) if names.count(n) > 1})
+    if clash:
+        raise ConfigError(f"--conditions: {' and '.join(clash)} share a log name; rename one function")
+
+
 @dataclass(frozen=True)
 class StudyPlan:
-    """What a study is: settings, scenarios, participant count and seed."""
+    """What a study is: settings, scenarios, participant count, seed and the conditions compared."""
 
     settings: Settings
     scenarios: tuple[str, ...] = ("A", "B")
     n_participants: int = 5
     seed: int = 2015
+    conditions: tuple[str, ...] = CONDITIONS
 
     def __post_init__(self) -> None:
         """Check the plan before anything is written: seed, participant count, every scenario."""
@@ -104,6 +133,7 @@ class StudyPlan:
             raise ConfigError(f"a study needs at least one participant, not {self.n_participants}")
         if not self.scenarios:
             raise ConfigError("a study needs at least one scenario")
+        check_conditions(self.conditions)
         seen: dict[str, str] = {}
         for source in self.scenarios:
             scenario = load_scenario(source)
@@ -137,7 +167,7 @@ class StudyPlan:
 
     def specs(self) -> list[TrialSpec]:
         """Every trial of the design, in driving order."""
-        return design(self.scenario_names(), [p.id for p in self.people], self.seed)
+        return design(self.scenario_names(), [p.id for p in self.people], self.seed, self.conditions)
 
     def manifest(self) -> dict:
         """The study's description as its manifest holds it."""
@@ -148,7 +178,7 @@ class StudyPlan:
             "n_participants": self.n_participants,
             "settings": self.settings.model_dump(mode="json"),
             "participants": [p.as_dict() for p in self.people],
-        }
+        } | ({} if self.conditions == CONDITIONS else {"conditions": list(self.conditions)})
 
 
 def simulate_one(
@@ -304,7 +334,9 @@ def extend_plan(out: str | Path, more: int) -> StudyPlan:
         raise ConfigError(f"{out} holds no study to extend; run `coopsteer study --out {out}` first")
     try:
         settings = settings_from_dict(old["settings"])
-        return StudyPlan(settings, tuple(old["scenarios"]), int(old["n_participants"]) + more, old["seed"])
+        conditions = tuple(old.get("conditions", CONDITIONS))
+        n = int(old["n_participants"]) + more
+        return StudyPlan(settings, tuple(old["scenarios"]), n, old["seed"], conditions)
     except (KeyError, TypeError) as exc:
         raise ConfigError(f"{out / MANIFEST} lacks {exc}; it is not a study manifest") from None
 
@@ -392,7 +424,7 @@ class _Design:
 
     @cached_property
     def settings(self) -> dict[str, Settings]:
-        return {c: self.plan.settings.with_condition(c) for c in CONDITIONS}
+        return {c: self.plan.settings.with_condition(c) for c in self.plan.conditions}
 
     def key(self, spec: TrialSpec) -> str:
         return trial_key(spec.scenario, spec.participant, spec.condition)
@@ -581,7 +613,7 @@ def estimate(plan: StudyPlan, logs: str | None = None, workers: int = 1) -> Esti
     Estimate
         Trials, steps, wall time [s] and disk for the logs [bytes].
     """
-    n, k = plan.n_participants, len(CONDITIONS)
+    n, k = plan.n_participants, len(plan.conditions)
     logs = check_logs(logs, n * k * len(plan.scenarios))
     kept = {"all": n, "first": min(n, SHOWN_PARTICIPANTS), "none": 0}[logs]
     sim = plan.settings.sim

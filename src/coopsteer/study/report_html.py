@@ -278,6 +278,17 @@ def _provenance(manifest: dict) -> list[str]:
     return ["<h2>Provenance</h2>", f"<table>{rows}</table>" if rows else "<p>Not recorded.</p>"]
 
 
+TABLE2_NOTE = (
+    "<p class='note'>Brown: the paper's measured values (Table 2), Scenario A only. RMS(e) in straight "
+    "regions (Eq. 16); RMS(τ_c) (Eq. 17), max|τ_c|, SRR and max|θ| in lane-change regions.</p>"
+)
+STATS_NOTE = (
+    "<p class='note'>Pairwise columns: Wilcoxon signed-rank p, Holm-corrected per scenario × metric; "
+    "* p &lt; 0.05, ** p &lt; 0.01, *** p &lt; 0.001; – fewer than three complete participants or no "
+    "variance. Paired t tests and all effect sizes are in <code>stats.csv</code>.</p>"
+)
+
+
 def write_report(
     folder: Path,
     manifest: dict,
@@ -320,13 +331,10 @@ def write_report(
         *_summary(table, stats, per_trial),
         "<h2>Table 2: the paper's metrics, mean (SD) over participants</h2>",
         table2_html(table, paper_metrics, paper_scenario_a()),
-        "<p class='note'>Brown: the paper's measured values (Table 2), Scenario A only. RMS(e) in straight "
-        "regions (Eq. 16); RMS(τ_c) (Eq. 17), max|τ_c|, SRR and max|θ| in lane-change regions.</p>",
+        TABLE2_NOTE,
         "<h2>Statistics</h2>",
         stats_html(stats, ordered_conditions(per_trial["condition"])),
-        "<p class='note'>Pairwise columns: Wilcoxon signed-rank p, Holm-corrected per scenario × metric; "
-        "* p &lt; 0.05, ** p &lt; 0.01, *** p &lt; 0.001; – fewer than three complete participants or no "
-        "variance. Paired t tests and all effect sizes are in <code>stats.csv</code>.</p>",
+        STATS_NOTE,
         *sections,
         "<h2>Figures</h2>",
         *[_figure(f, i) for i, f in enumerate(figures, 1)],

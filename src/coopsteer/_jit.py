@@ -16,6 +16,7 @@ returns.
 import hashlib
 import os
 from pathlib import Path
+from types import FunctionType
 
 from numba import config, njit, types
 from numba.extending import intrinsic
@@ -71,6 +72,20 @@ jit = _compiler()
 #: The same, inlined into each caller by numba: for the closed-loop step, whose call with its
 #: five arrays (seven words each) would otherwise cost as much as a third of the step itself.
 jit_inline = _compiler(inline="always")
+
+
+def rebound(func, options: dict | None = None, **names):
+    """A compiled copy of the jitted ``func`` whose globals ``names`` are replaced (not cached).
+
+    How a user's assist runs in code written for the built-in ones: the copy calls the given
+    functions where the original calls its module's (numba cannot cache such a copy, so it is
+    compiled once per process). With ``NUMBA_DISABLE_JIT=1`` the copy is plain Python.
+    """
+    py = getattr(func, "py_func", func)
+    scope = dict(py.__globals__)
+    scope.update(names)
+    copy = FunctionType(py.__code__, scope, py.__name__, py.__defaults__, py.__closure__)
+    return copy if config.DISABLE_JIT else njit(nogil=True, error_model="numpy", **(options or {}))(copy)
 
 
 @intrinsic

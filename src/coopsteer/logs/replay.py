@@ -23,12 +23,10 @@ import numpy as np
 import pandas as pd
 
 from coopsteer import __version__
-from coopsteer.assist.gain import GAIN_FORMS
-from coopsteer.codes import BUILTIN_CONDITIONS, CONDITIONS, Condition, condition_error, is_condition
+from coopsteer.codes import BUILTIN_CONDITIONS, condition_error, is_condition
 from coopsteer.config import Settings
 from coopsteer.estimation.cooperative import estimate_status, estimator_params
-from coopsteer.logs.decide import decide, decide_design
-from coopsteer.model.lag import decay_factor
+from coopsteer.logs.decide import decide_builtin, decide_user
 from coopsteer.model.road import road_params
 from coopsteer.sim.log import LogError, write_parquet
 
@@ -37,8 +35,6 @@ OPEN_LOOP_NOTE = (
     "the driver did not feel these torques and the vehicle did not move by them"
 )
 REQUIRED = ("t", "y", "ydot", "tau_c")
-#: The conditions replay knows (the paper's three).
-REPLAYED = (Condition.NONE, Condition.GAIN_TUNED, Condition.TLC)
 #: Recorded columns kept beside the replayed ones, as ``recorded_<name>``.
 RECORDED = ("state", "K", "y_d", "tau_das")
 
@@ -76,43 +72,32 @@ def _column(frame: pd.DataFrame, name: str) -> np.ndarray:
 
 
 def _arguments(settings: Settings, dt: float):
-    """The settings' values as :func:`decide` takes them (the closed loop's estimator and road records)."""
-    asst = settings.assist
+    """The window length and ``(gamma1_sq, gamma2_sq, torque limit)`` and lane geometry arrays of
+    :func:`~coopsteer.logs.decide.decide_builtin` (the closed loop's estimator and road records)."""
     pe = estimator_params(settings.estimator, dt)
     pr = road_params(settings.road)
-    thresholds = np.array([pe["gamma1_sq"], pe["gamma2_sq"], asst.gain_tuned.delta_sq, asst.tlc.threshold_s])
-    gains = np.array(
-        [
-            asst.k0_nm_per_m,
-            asst.gain_tuned.a,
-            asst.gain_tuned.b,
-            float(GAIN_FORMS[asst.gain_tuned.gain_form]),
-            decay_factor(dt, asst.lag_s),
-            settings.vehicle.speed_mps * asst.preview_time_s,
-            asst.max_torque_nm,
-        ]
-    )
+    thresholds = np.array([pe["gamma1_sq"], pe["gamma2_sq"], settings.assist.max_torque_nm])
     lanes = np.array([pr["lane_width_m"], pr["side"], float(pr["n_lanes"])])
-    return int(pe["n_window"]), thresholds, gains, lanes
+    return int(pe["n_window"]), thresholds, lanes
 
 
 def design_records(condition: str, settings: Settings, dt: float):
-    """``(update, m, p, s)`` of a built-in design or a user assist ``file.py:name``, for replay.
+    """``(update, m, p, s)`` of a user assist ``file.py:name``, or ``(None, m, p.assist, s.assist)``
+    for a built-in (run through :func:`~coopsteer.logs.decide.decide_builtin`), for replay.
 
-    ``m`` is a measurement record, ``p`` and ``s`` the design's own records (1-element arrays),
+    ``m`` is a measurement record, ``p`` and ``s`` the records (1-element arrays) the update takes,
     filled from ``settings`` for the step ``dt`` [s].
     """
-    from coopsteer.assist.library import DESIGNS
+    from coopsteer import assist
     from coopsteer.assist.measured import MEASURED_DTYPE
     from coopsteer.assist.user import load_user_assist
     from coopsteer.records import fill
 
     m = np.zeros(1, MEASURED_DTYPE)
     if condition in BUILTIN_CONDITIONS:
-        design = DESIGNS[Condition.from_key(condition)]
-        p, s = np.zeros(1, design.PARAMS_DTYPE), np.zeros(1, design.STATE_DTYPE)
-        fill(p[0], design.params(settings.assist, settings.vehicle.speed_mps, dt))
-        return design.update, m, p, s
+        p, s = np.zeros(1, assist.params_dtype()), np.zeros(1, assist.state_dtype())
+        assist.fill_params(p[0], settings.with_condition(condition).assist, settings.vehicle.speed_mps, dt)
+        return None, m, p, s
     user = load_user_assist(condition)
     p, s = np.zeros(1, user.params_dtype), np.zeros(1, user.state_dtype)
     fill(p[0], user.values(settings.assist.user.values))
@@ -135,20 +120,17 @@ def _replay_segment(seg: pd.DataFrame, settings: Settings, cond: str) -> pd.Data
         raise LogError(f"replay: {exc}") from None
     dt = float((t[-1] - t[0]) / (t.size - 1))
     out = np.empty((5, t.size))
-    n_window, thresholds, gains, lanes = _arguments(settings, dt)
+    n_window, thresholds, lanes = _arguments(settings, dt)
     states = np.empty(t.size, dtype=np.int8)
-    if cond in CONDITIONS:  # the paper's three: their own open-loop code, as before
-        code = int(Condition.from_key(cond))
-        decide(code, status.w_c, ydot, y, psi, n_window, thresholds, gains, lanes, out, states)
+    theta = seg["theta"].to_numpy(float) if "theta" in seg else np.zeros_like(t)
+    speed = np.full_like(t, settings.vehicle.speed_mps)
+    signals = np.vstack([t, y, ydot, psi, theta, np.gradient(theta, t), np.gradient(psi, t), tau_c, speed])
+    update, m, p, s = design_records(cond, settings, dt)
+    args = (m, p, s, signals, status.w_c, n_window, thresholds, lanes, out, states)
+    if update is None:
+        decide_builtin(*args)
     else:
-        theta = seg["theta"].to_numpy(float) if "theta" in seg else np.zeros_like(t)
-        speed = np.full_like(t, settings.vehicle.speed_mps)
-        signals = np.vstack(
-            [t, y, ydot, psi, theta, np.gradient(theta, t), np.gradient(psi, t), tau_c, speed]
-        )
-        update, m, p, s = design_records(cond, settings, dt)
-        limits = np.array([thresholds[0], thresholds[1], settings.assist.max_torque_nm])
-        decide_design(update, m, p, s, signals, status.w_c, n_window, limits, lanes, out, states)
+        decide_user(update, *args)
     frame = pd.DataFrame({"t": t, "y": y, "ydot": ydot, "psi": psi, "tau_c": tau_c})
     if "theta" in seg:
         frame["theta"] = seg["theta"].to_numpy(float)

@@ -9,7 +9,6 @@ results. :func:`run_trial` simulates it to the end and returns a :class:`TrialRe
 
 from __future__ import annotations
 
-import types
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
@@ -19,7 +18,7 @@ import numba
 import numpy as np
 
 from coopsteer import __version__
-from coopsteer._jit import borrowed, jit
+from coopsteer._jit import borrowed, jit, rebound
 from coopsteer.assist.tlc import approaching_marker
 from coopsteer.codes import BUILTIN_CONDITIONS, Condition, HandSource
 from coopsteer.config import Settings, check_seed
@@ -124,15 +123,6 @@ BUILTIN = Engine(begin, simulate, advance)
 _ENGINES: dict[int, Engine] = {}
 
 
-def _rebind(func, options: dict | None = None, **names):
-    """A compiled copy of the jitted ``func`` whose globals ``names`` are replaced (not cached)."""
-    py = func.py_func
-    scope = dict(py.__globals__)
-    scope.update(names)
-    copy = types.FunctionType(py.__code__, scope, py.__name__, py.__defaults__, py.__closure__)
-    return numba.njit(nogil=True, error_model="numpy", **(options or {}))(copy)
-
-
 def engine_for(user) -> Engine:
     """The engine of a user assist (:class:`~coopsteer.assist.user.UserAssist`); built once per process."""
     if id(user) in _ENGINES:
@@ -143,11 +133,11 @@ def engine_for(user) -> Engine:
     def decide_user(m, p, s):
         return update(m, p.user, s.user)
 
-    assist_update = _rebind(step_module.assist_update, decide_assist=decide_user)
-    decide_u = _rebind(step_module.decide, assist_update=assist_update)
-    step_u = _rebind(step_module.step, {"inline": "always"}, decide=decide_u)
+    assist_update = rebound(step_module.assist_update, decide_assist=decide_user)
+    decide_u = rebound(step_module.decide, assist_update=assist_update)
+    step_u = rebound(step_module.step, {"inline": "always"}, decide=decide_u)
     engine = Engine(
-        _rebind(begin, decide=decide_u), _rebind(simulate, step=step_u), _rebind(advance, step=step_u)
+        rebound(begin, decide=decide_u), rebound(simulate, step=step_u), rebound(advance, step=step_u)
     )
     _ENGINES[id(user)] = engine
     return engine

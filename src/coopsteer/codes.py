@@ -37,6 +37,7 @@ class Condition(IntEnum):
     LOHA_TLC = 4
     BANDWIDTH = 5
     OVERRIDE = 6
+    GAME = 7
     USER = 99
 
     @property
@@ -68,6 +69,7 @@ _CONDITION_LABELS = {
     Condition.LOHA_TLC: "LoHA-TLC",
     Condition.BANDWIDTH: "Bandwidth",
     Condition.OVERRIDE: "Override",
+    Condition.GAME: "Game",
     Condition.USER: "User assist",
 }
 

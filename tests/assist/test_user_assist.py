@@ -164,5 +164,5 @@ def test_replay_runs_any_design_open_loop_by_its_law(tmp_path):
 def test_replay_refuses_an_unknown_condition(tmp_path):
     log = tmp_path / "run.parquet"
     assert invoke("run", "--scenario", "B", "--condition", "none", "--out", str(log)).exit_code == 0
-    result = invoke("replay", str(log), "--condition", "game", "--out", str(tmp_path / "r.parquet"))
-    assert result.exit_code == 2 and "'game' is not a condition" in result.output
+    result = invoke("replay", str(log), "--condition", "nosuch", "--out", str(tmp_path / "r.parquet"))
+    assert result.exit_code == 2 and "'nosuch' is not a condition" in result.output

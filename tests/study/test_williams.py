@@ -69,7 +69,7 @@ def test_study_refuses_a_bad_condition_list_in_one_line(tmp_path):
 
     out = tmp_path / "study"
     result = CliRunner().invoke(
-        app, ["study", "--conditions", "none,game", "--participants", "1", "--out", str(out)]
+        app, ["study", "--conditions", "none,nosuch", "--participants", "1", "--out", str(out)]
     )
-    assert result.exit_code == 2 and "'game' is not a condition" in result.output
+    assert result.exit_code == 2 and "'nosuch' is not a condition" in result.output
     assert result.output.strip().count("\n") == 0 and not (out / "logs").exists()

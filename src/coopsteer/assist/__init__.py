@@ -58,14 +58,19 @@ def _with_common(common, parts: dict[str, np.dtype]) -> np.dtype:
     return np.dtype([(f[0], f[1]) for f in common] + list(parts.items()), align=True)
 
 
-def fill_params(rec, asst, speed_mps: float, dt_s: float, user=None) -> None:
-    """Write ``p.assist`` (the record ``rec``) from the assist settings, speed [m/s] and step [s]."""
+def fill_params(rec, asst, speed_mps: float, dt_s: float, user=None, vehicle=None, steering=None) -> None:
+    """Write ``p.assist`` (the record ``rec``) from the assist settings, speed [m/s] and step [s].
+
+    ``vehicle`` and ``steering`` (the run's settings) give the game design its linear model.
+    """
+    from coopsteer.assist import game
     from coopsteer.assist.library import DESIGNS
 
     condition = Condition.USER if user is not None else Condition.from_key(asst.condition)
     rec["condition"], rec["max_torque_nm"] = condition, asst.max_torque_nm
     for c, design in DESIGNS.items():
-        fill(rec[c.key], design.params(asst, speed_mps, dt_s))
+        plant = (vehicle, steering) if design is game else ()
+        fill(rec[c.key], design.params(asst, speed_mps, dt_s, *plant))
     if user is not None:
         fill(rec["user"], user.values(asst.user.values))
 

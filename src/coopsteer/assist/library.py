@@ -10,7 +10,7 @@ authority)``. Choosing an assist changes which update :func:`decide_assist` runs
 from __future__ import annotations
 
 from coopsteer._jit import jit
-from coopsteer.assist import bandwidth, fdca, gain_tuned, loha_tlc, override, tlc
+from coopsteer.assist import bandwidth, fdca, game, gain_tuned, loha_tlc, override, tlc
 from coopsteer.codes import Condition
 
 #: The built-in designs by condition (``none`` has no records and no update).
@@ -21,6 +21,7 @@ DESIGNS = {
     Condition.LOHA_TLC: loha_tlc,
     Condition.BANDWIDTH: bandwidth,
     Condition.OVERRIDE: override,
+    Condition.GAME: game,
 }
 
 
@@ -44,4 +45,6 @@ def decide_assist(m, p, s):
         return bandwidth.update(m, p.bandwidth, s.bandwidth)
     if c == Condition.OVERRIDE:
         return override.update(m, p.override, s.override)
+    if c == Condition.GAME:
+        return game.update(m, p.game, s.game)
     return 0.0, 0.0, m.lane, 0.0

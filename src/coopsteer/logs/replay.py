@@ -96,7 +96,14 @@ def design_records(condition: str, settings: Settings, dt: float):
     m = np.zeros(1, MEASURED_DTYPE)
     if condition in BUILTIN_CONDITIONS:
         p, s = np.zeros(1, assist.params_dtype()), np.zeros(1, assist.state_dtype())
-        assist.fill_params(p[0], settings.with_condition(condition).assist, settings.vehicle.speed_mps, dt)
+        assist.fill_params(
+            p[0],
+            settings.with_condition(condition).assist,
+            settings.vehicle.speed_mps,
+            dt,
+            vehicle=settings.vehicle,
+            steering=settings.steering,
+        )
         return None, m, p, s
     user = load_user_assist(condition)
     p, s = np.zeros(1, user.params_dtype), np.zeros(1, user.state_dtype)

@@ -119,7 +119,7 @@ def pack_params(
     fill(p["wheel"], steering.wheel_params(settings.steering))
     fill(p["road"], road.road_params(settings.road))
     fill(p["estimator"], estimator.estimator_params(settings.estimator, dt))
-    assist.fill_params(p["assist"], settings.assist, v.speed_mps, dt, user)
+    assist.fill_params(p["assist"], settings.assist, v.speed_mps, dt, user, v, settings.steering)
     gradient = vehicle.aligning_gradient(v)
     fill(
         p["driver"], driver.driver_params(participant, v, settings.road.lane_width_m, gradient, dt, driver_dt)

@@ -247,6 +247,8 @@ class GameConfig(Frozen):
         bad = [f"{name} {w}" for name, w in zip(GAME_STATE, weights, strict=True) if w < 0]
         if bad:
             raise ValueError(f"weights must be >= 0; got {', '.join(bad)}")
+        if weights[0] == 0:
+            raise ValueError("the weight of e_y (the first) must be above 0, or the lane is not kept")
         return weights
 
 

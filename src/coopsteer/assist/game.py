@@ -24,8 +24,11 @@ K_a(1) is the Nash gain. Target lane: FDCA's rule (:func:`coopsteer.assist.fdca.
 The log's gain is K_a's lateral-error component [N*m/m]; authority K_a,y / (K_a,y + kappa Kbar_h,y).
 """
 
+import functools
+
 import numpy as np
 from scipy.linalg import LinAlgError, solve_continuous_are
+from threadpoolctl import threadpool_limits
 
 from coopsteer._jit import jit
 from coopsteer.assist.fdca import follow_driver
@@ -35,7 +38,7 @@ from coopsteer.records import record_dtype
 
 N_STATES = 6
 MAX_GRID = 65
-MAX_ROUNDS = 500
+MAX_ROUNDS = 200
 
 PARAMS = (
     ("nominal", f"({N_STATES},)f8", "N*m per unit of z", "Kbar_h: the driver's gain at the Nash point"),
@@ -119,17 +122,16 @@ def best_response(a, b, other_gain, q, r: float) -> np.ndarray:
     try:
         return solve_continuous_are(a - b @ other_gain, b, q, np.array([[r]]))
     except (LinAlgError, ValueError) as exc:
-        raise UserError(
-            f"[assist.game]: no stabilising Riccati solution for these weights ({exc}); "
-            "give the lateral error (e_y) and heading (psi) weights above 0"
-        ) from None
+        raise UserError(f"[assist.game]: no stabilising Riccati solution for these weights ({exc})") from None
 
 
-def nash_solution(a, b, q_a, r_a: float, q_h, r_h: float) -> tuple[np.ndarray, np.ndarray]:
+def nash_solution(
+    a, b, q_a, r_a: float, q_h, r_h: float, rounds: int = MAX_ROUNDS
+) -> tuple[np.ndarray, np.ndarray]:
     """Return P_a, P_h of the feedback Nash equilibrium, by best responses iterated to the fixed point.
 
     Starting from K_h = 0: P_a against K_h, then P_h against the new K_a, until neither gain
-    moves by more than 1e-12 (at most 500 rounds).
+    moves by more than 1e-12.
 
     Parameters
     ----------
@@ -139,6 +141,8 @@ def nash_solution(a, b, q_a, r_a: float, q_h, r_h: float) -> tuple[np.ndarray, n
         The assist's and the driver's state weights (6 x 6).
     r_a, r_h : float
         Their torque weights.
+    rounds : int
+        The most rounds before giving up (UserError).
 
     Returns
     -------
@@ -146,7 +150,7 @@ def nash_solution(a, b, q_a, r_a: float, q_h, r_h: float) -> tuple[np.ndarray, n
         P_a and P_h (6 x 6); K_i = B' P_i / R_i.
     """
     k_a, k_h = np.zeros((1, N_STATES)), np.zeros((1, N_STATES))
-    for _ in range(MAX_ROUNDS):
+    for _ in range(rounds):
         p_a = best_response(a, b, k_h, q_a, r_a)
         p_h = best_response(a, b, b.T @ p_a / r_a, q_h, r_h)
         new_a, new_h = b.T @ p_a / r_a, b.T @ p_h / r_h
@@ -155,8 +159,8 @@ def nash_solution(a, b, q_a, r_a: float, q_h, r_h: float) -> tuple[np.ndarray, n
         if moved < 1e-12:
             return p_a, p_h
     raise UserError(
-        "[assist.game]: the Nash iteration does not converge for these weights; "
-        "make the driver's and the assist's weights less alike in size or their efforts larger"
+        f"[assist.game]: the Nash iteration does not converge in {rounds} rounds for these "
+        "weights; make the efforts (assist_effort, driver_effort) larger or the weights smaller"
     )
 
 
@@ -184,6 +188,21 @@ def gain_table(a, b, nominal, q_a, r_a: float, ratios) -> np.ndarray:
     return np.array([(b.T @ best_response(a, b, k * nominal, q_a, r_a) / r_a)[0] for k in ratios])
 
 
+@functools.lru_cache(maxsize=16)
+def solved(g, speed_mps: float, vehicle, steering) -> tuple[np.ndarray, np.ndarray]:
+    """Kbar_h (6) and the table of K_a (grid_points x 6) for the settings ``g``, once per process.
+
+    ``g`` is ``[assist.game]``; ``vehicle`` and ``steering`` the run's settings; all hashable.
+    The solves run on one BLAS thread: on 6 x 6 matrices, waking a thread pool costs 40x the work.
+    """
+    a, b = plant_matrices(speed_mps, vehicle, steering)
+    q_a, q_h = np.diag(g.assist_weights), np.diag(g.driver_weights)
+    ratios = np.linspace(0.0, g.max_driver_ratio, g.grid_points)
+    with threadpool_limits(1, user_api="blas"):
+        nominal = b.T @ nash_solution(a, b, q_a, g.assist_effort, q_h, g.driver_effort)[1] / g.driver_effort
+        return nominal[0], gain_table(a, b, nominal, q_a, g.assist_effort, ratios)
+
+
 def params(asst, speed_mps: float, dt_s: float, vehicle=None, steering=None) -> dict:
     """``p.assist.game`` from the assist settings, the speed [m/s], the step [s] and the plant.
 
@@ -192,18 +211,14 @@ def params(asst, speed_mps: float, dt_s: float, vehicle=None, steering=None) -> 
     from coopsteer.config import SteeringConfig, VehicleConfig
 
     g = asst.game
-    a, b = plant_matrices(speed_mps, vehicle or VehicleConfig(), steering or SteeringConfig())
-    q_a, q_h = np.diag(g.assist_weights), np.diag(g.driver_weights)
-    p_h = nash_solution(a, b, q_a, g.assist_effort, q_h, g.driver_effort)[1]
-    nominal = b.T @ p_h / g.driver_effort
-    ratios = np.linspace(0.0, g.max_driver_ratio, g.grid_points)
+    nominal, gains = solved(g, speed_mps, vehicle or VehicleConfig(), steering or SteeringConfig())
     table = np.zeros((MAX_GRID, N_STATES))
-    table[: g.grid_points] = gain_table(a, b, nominal, q_a, g.assist_effort, ratios)
+    table[: g.grid_points] = gains
     return dict(
-        nominal=nominal[0],
+        nominal=nominal,
         table=table,
         n_grid=g.grid_points,
-        kappa_step=ratios[1],
+        kappa_step=g.max_driver_ratio / (g.grid_points - 1),
         kappa_max=g.max_driver_ratio,
         forget=np.exp(-dt_s / g.memory_s),
         evidence=g.evidence_nm**2 * g.memory_s / dt_s,

@@ -10,7 +10,7 @@ authority)``. Choosing an assist changes which update :func:`decide_assist` runs
 from __future__ import annotations
 
 from coopsteer._jit import jit
-from coopsteer.assist import bandwidth, fdca, game, gain_tuned, loha_tlc, override, tlc
+from coopsteer.assist import bandwidth, fdca, gain_tuned, game, loha_tlc, override, tlc
 from coopsteer.codes import Condition
 
 #: The built-in designs by condition (``none`` has no records and no update).

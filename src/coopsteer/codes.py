@@ -7,6 +7,7 @@ them as constants (``if s.status == Status.II``).
 
 from __future__ import annotations
 
+import importlib.metadata
 from enum import IntEnum, StrEnum
 
 
@@ -85,15 +86,35 @@ def is_condition(key: str) -> bool:
     Parameters
     ----------
     key : str
-        A built-in's key (``"fdca"``) or a user assist's ``path/to/file.py:function``.
+        A built-in's key (``"fdca"``), a user assist's ``path/to/file.py:function`` or the name
+        of an assist an installed package registers (:func:`registered_assists`).
 
     Returns
     -------
     bool
-        True for a built-in or a ``.py`` path with a function name (not checked to exist).
+        True for a built-in, a ``.py`` path with a function name (not checked to exist) or a
+        registered name.
     """
     path, _, name = key.rpartition(":")
-    return key in BUILTIN_CONDITIONS or (path.endswith(".py") and bool(name))
+    return key in BUILTIN_CONDITIONS or (path.endswith(".py") and bool(name)) or key in registered_assists()
+
+
+#: The entry-point group through which an installed package registers assists.
+ASSIST_ENTRY_POINTS = "coopsteer.assists"
+
+
+def registered_assists() -> dict[str, importlib.metadata.EntryPoint]:
+    """Return the assists installed packages register, by name (a built-in's name is not taken).
+
+    A package declares ``[project.entry-points."coopsteer.assists"] name = "module:function"``.
+
+    Returns
+    -------
+    dict
+        ``{name: entry point}``.
+    """
+    found = importlib.metadata.entry_points(group=ASSIST_ENTRY_POINTS)
+    return {ep.name: ep for ep in found if ep.name not in BUILTIN_CONDITIONS}
 
 
 def condition_error(key: str, option: str = "--condition") -> str:
@@ -111,10 +132,8 @@ def condition_error(key: str, option: str = "--condition") -> str:
     str
         The message.
     """
-    return (
-        f"{option} {key!r} is not a condition; use one of {', '.join(BUILTIN_CONDITIONS)} "
-        "or path/to/assist.py:function"
-    )
+    names = ", ".join((*BUILTIN_CONDITIONS, *registered_assists()))
+    return f"{option} {key!r} is not a condition; use one of {names} or path/to/assist.py:function"
 
 
 def condition_label(key: str) -> str:

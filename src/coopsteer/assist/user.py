@@ -11,7 +11,9 @@
         s.integral_m_s += m.dt_s * e
         return p.k_nm_per_m * (e + 0.1 * s.integral_m_s), p.k_nm_per_m, m.target_lane, 1.0
 
-Run it with ``--condition my_assist.py:my_assist``; set its parameters in the settings'
+Run it with ``--condition my_assist.py:my_assist`` (or register it from an installed package,
+``[project.entry-points."coopsteer.assists"] my_assist = "pkg.module:my_assist"``, and give
+``--condition my_assist``); set its parameters in the settings'
 ``[assist.user]`` table. ``m`` is the measurement record (:mod:`coopsteer.assist.measured`), ``p``
 and ``s`` your own records (floats, by the names you declared); the function returns
 ``(tau_das [N*m], gain, target lane, authority)``. It is compiled with numba on first use in a
@@ -30,6 +32,7 @@ import numba
 import numpy as np
 
 from coopsteer.assist.measured import MEASURED_DTYPE
+from coopsteer.codes import ASSIST_ENTRY_POINTS, registered_assists
 from coopsteer.errors import UserError
 
 
@@ -120,7 +123,9 @@ _LOADED: dict[tuple[str, str, float], UserAssist] = {}
 
 
 def load_user_assist(spec: str) -> UserAssist:
-    """The assist ``path/to/file.py:name``, loaded and checked once per process."""
+    """The assist ``path/to/file.py:name`` or a registered one, loaded and checked once per process."""
+    if not spec.rpartition(":")[0].endswith(".py") and spec in registered_assists():
+        return load_registered(spec)
     path_text, _, name = spec.rpartition(":")
     path = Path(path_text)
     if not path_text or not name:
@@ -131,6 +136,33 @@ def load_user_assist(spec: str) -> UserAssist:
     if key not in _LOADED:
         _LOADED[key] = _load(path, name, spec)
     return _LOADED[key]
+
+
+def load_registered(name: str) -> UserAssist:
+    """The assist an installed package registers as ``name`` (entry points ``coopsteer.assists``)."""
+    entry = registered_assists()[name]
+    key = (entry.value, name, 0.0)
+    if key not in _LOADED:
+        try:
+            found = entry.load()
+        except Exception as exc:  # noqa: BLE001 - the package's module failed to import
+            raise AssistError(
+                f"condition {name!r}: entry point {entry.value!r} ({ASSIST_ENTRY_POINTS}) fails to load: "
+                f"{type(exc).__name__}: {exc}"
+            ) from None
+        _LOADED[key] = _checked(found, name, f"condition {name!r}: entry point {entry.value!r}")
+    return _LOADED[key]
+
+
+def _checked(found, name: str, where: str) -> UserAssist:
+    """``found`` as a checked assist named ``name``; AssistError (naming ``where``) if it is not one."""
+    if not isinstance(found, UserAssist):
+        raise AssistError(
+            f"{where} is not declared an assist; decorate it with @coopsteer.assist.user.assist()"
+        )
+    found.name = name
+    found.check()
+    return found
 
 
 def _load(path: Path, name: str, spec: str) -> UserAssist:
@@ -145,11 +177,4 @@ def _load(path: Path, name: str, spec: str) -> UserAssist:
     found = getattr(module, name, None)
     if found is None:
         raise AssistError(f"condition {spec!r}: {path} has no {name!r}")
-    if not isinstance(found, UserAssist):
-        raise AssistError(
-            f"condition {spec!r}: {name} is not declared an assist; "
-            "decorate it with @coopsteer.assist.user.assist()"
-        )
-    found.name = spec
-    found.check()
-    return found
+    return _checked(found, spec, f"condition {spec!r}: {name}")

@@ -90,6 +90,11 @@ def scenario_list(text: str) -> tuple[str, ...]:
     return names
 
 
+def condition_list(text: str) -> tuple[str, ...]:
+    """``"none,fdca"`` -> ``("none", "fdca")`` (the study plan checks them)."""
+    return tuple(c.strip() for c in text.split(",") if c.strip())
+
+
 def at_least_one(**counts: int) -> None:
     """Refuse a count below 1, naming its option."""
     for name, value in counts.items():
@@ -126,6 +131,12 @@ WorkersOpt = Annotated[
     typer.Option(help="local worker processes (default: one per core above 48 trials, capped at the cores)"),
 ]
 SchedulerOpt = Annotated[str | None, typer.Option(help="address of a dask.distributed scheduler")]
+ConditionsOpt = Annotated[
+    str,
+    typer.Option(
+        help="comma-separated conditions: built-ins, file.py:function or registered (balanced order)"
+    ),
+]
 
 
 @app.command()
@@ -191,9 +202,7 @@ def study(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
-    conditions: Annotated[
-        str, typer.Option(help="comma-separated conditions: built-ins or file.py:function (balanced order)")
-    ] = ",".join(CONDITIONS),
+    conditions: ConditionsOpt = ",".join(CONDITIONS),
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
     logs: Annotated[
@@ -220,8 +229,9 @@ def study(
         plan = extend_plan(out, add_participants)
     else:
         at_least_one(participants=participants)
-        chosen = tuple(c.strip() for c in conditions.split(",") if c.strip())
-        plan = StudyPlan(settings_from(config), scenario_list(scenarios), participants, seed, chosen)
+        plan = StudyPlan(
+            settings_from(config), scenario_list(scenarios), participants, seed, condition_list(conditions)
+        )
     with _one_line_warnings():
         workers = _confirm_cost(plan, logs, workers, scheduler, yes)
         summary = conduct_study(
@@ -252,7 +262,7 @@ def _confirm_cost(plan, logs, workers, scheduler, yes) -> int | None:
     from coopsteer.study.conduct import estimate
     from coopsteer.study.runner import IN_PROCESS_UP_TO, resolve_workers
 
-    n_trials = plan.n_participants * 3 * len(plan.scenarios)
+    n_trials = plan.n_participants * len(plan.conditions) * len(plan.scenarios)
     n_workers = resolve_workers(n_trials, workers, scheduler)
     cost = estimate(plan, logs, max(1, n_workers))
     if cost.large and not yes and not sys.stdin.isatty():
@@ -321,6 +331,7 @@ def sweep(
     participants: Annotated[int, typer.Option(help="participants per scenario")] = 5,
     seed: Annotated[int, typer.Option(help="the one seed of every study in the sweep")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
+    conditions: ConditionsOpt = ",".join(CONDITIONS),
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
     config: ConfigOpt = None,
@@ -343,6 +354,7 @@ def sweep(
             seed,
             workers,
             scheduler,
+            condition_list(conditions),
         )
     typer.echo(f"{len(values)} studies, {len(table)} rows -> {(out / 'sweep.csv').resolve()}")
 

@@ -54,3 +54,22 @@ def test_sweep_writes_one_study_per_value_and_the_combined_table(tmp_path):
     followed = saved[(saved["metric"] == "target_followed") & (saved["condition"] == "gain_tuned")]
     # the target switch needs the assist's torque to be resisted: with K0 = 0 it never comes
     assert followed.set_index("assist.k0_nm_per_m")["mean"].to_dict() == {0.0: 0.0, 0.5: 1.0}
+
+
+def test_sweep_compares_the_conditions_given(tmp_path):
+    from typer.testing import CliRunner
+
+    from coopsteer.cli import app
+
+    args = ["sweep", "--set", "assist.k0_nm_per_m=0.3,0.6", "--scenarios", "A", "--participants", "1"]
+    result = CliRunner().invoke(app, [*args, "--conditions", "none,fdca,game", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    saved = pd.read_csv(tmp_path / "sweep.csv")
+    assert set(saved["condition"]) == {"none", "fdca", "game"}
+    assert json.loads((tmp_path / "manifest.json").read_text())["conditions"] == ["none", "fdca", "game"]
+    study = json.loads((tmp_path / "assist.k0_nm_per_m=0.3" / "manifest.json").read_text())
+    assert study["conditions"] == ["none", "fdca", "game"]
+    # a bad condition is refused before anything runs
+    bad = CliRunner().invoke(app, [*args, "--conditions", "none,nosuch", "--out", str(tmp_path / "b")])
+    assert bad.exit_code == 2 and "'nosuch' is not a condition" in bad.output
+    assert not (tmp_path / "b").exists()

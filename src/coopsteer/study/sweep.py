@@ -1,7 +1,8 @@
 """Sweeps: the study repeated over values of one setting, and the effect on the paper's metrics.
 
 ``coopsteer sweep --set estimator.window_s=0.25,0.5,1,2 --out DIR`` runs one study folder per
-value (``DIR/estimator.window_s=0.5/`` ...), each complete and resumable, and writes
+value (``DIR/estimator.window_s=0.5/`` ...), each complete and resumable (``--conditions a,b,...``
+compares any set of conditions, as ``study --conditions``), and writes
 ``DIR/sweep.csv`` (every Table 2 row with the swept value, among them ``target_followed``, the
 share of lane changes the assist's target followed) and one figure per paper metric against the
 value.
@@ -18,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from coopsteer.analysis import PAPER_METRICS  # noqa: E402
+from coopsteer.codes import CONDITIONS  # noqa: E402
 from coopsteer.config import ConfigError, Settings  # noqa: E402
 from coopsteer.results import (  # noqa: E402
     MANIFEST,
@@ -83,6 +85,7 @@ def run_sweep(
     seed: int,
     workers: int | None = None,
     scheduler: str | None = None,
+    conditions: tuple[str, ...] = CONDITIONS,
 ) -> pd.DataFrame:
     """Run one study per value of a setting and combine their Table 2 rows (``coopsteer sweep``).
 
@@ -106,6 +109,9 @@ def run_sweep(
         Local worker processes (default: the runner's choice by study size).
     scheduler : str, optional
         Address of a dask.distributed scheduler.
+    conditions : tuple of str
+        The conditions each study compares (built-ins, ``file.py:function`` or registered names;
+        any set other than the paper's three in a Williams order, as ``study --conditions``).
 
     Returns
     -------
@@ -113,7 +119,9 @@ def run_sweep(
         Every Table 2 row of every study, with the value in column ``key`` (also in ``sweep.csv``).
     """
     out = check_folder(out)
-    plans = [(v, StudyPlan(base.with_values({key: v}), scenarios, participants, seed)) for v in values]
+    plans = [
+        (v, StudyPlan(base.with_values({key: v}), scenarios, participants, seed, conditions)) for v in values
+    ]
     rows = []
     for value, plan in plans:
         folder = out / _folder_name(key, value)
@@ -138,6 +146,7 @@ def _manifest(base: Settings, key: str, values: list, plan: StudyPlan) -> dict:
         "studies": [_folder_name(key, v) for v in values],
         "seed": plan.seed,
         "scenarios": list(plan.scenarios),
+        "conditions": list(plan.conditions),
         "n_participants": plan.n_participants,
         "settings": base.model_dump(mode="json"),
         "provenance": provenance(),

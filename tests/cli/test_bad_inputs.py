@@ -56,6 +56,7 @@ def _write_inputs(root: Path) -> None:
     (d / "folder").mkdir()
     (d / "latin1.toml").write_bytes("[vehicle]\n# caf\xe9\nmass_kg = 1500.0\n".encode("latin-1"))
     (d / "bad.toml").write_text("[vehicle\nmass_kg = 1\n")
+    (d / "game_weights.toml").write_text("[assist.game]\nassist_weights = [0, 0, 25, 0, 0, 0]\n")
     (d / "one_lane.toml").write_text("[road]\nn_lanes = 1\n")
     (d / "other_seed_manifest").mkdir()
     (d / "other_seed_manifest" / "manifest.json").write_text(json.dumps({"seed": 1, "settings": {}}))
@@ -333,6 +334,16 @@ CASES = [
     # drive (refused before any device opens)
     (["drive", "--headless", "--device", "virtual", "--out", "in/afile.txt"], ("existing file",)),
     (["drive", "--headless", "--device", "nope"], ("nope",)),
+    (
+        ["drive", "--headless", "--device", "virtual", "--participant", "P01", "--conditions", "none,nosuch"],
+        ("'nosuch'",),
+    ),
+    (
+        ["drive", "--headless", "--device", "virtual", "--participant", "P01", "--conditions", "fdca,fdca"],
+        ("twice",),
+    ),
+    (["sweep", "--set", "assist.k0_nm_per_m=0.5", "--conditions", "none,nosuch"], ("'nosuch'",)),
+    (["run", "--condition", "game", "--config", "in/game_weights.toml"], ("assist_weights", "e_y")),
     (["drive", "--headless", "--device", "virtual", "--rig", "in/latin1.toml"], ("UTF-8",)),
     (["drive", "--headless", "--device", "virtual", "--rig", "in/missing.toml"], ("does not exist",)),
     (["drive", "--headless", "--device", "virtual", "--config", "in/bad.toml"], ("not valid TOML",)),

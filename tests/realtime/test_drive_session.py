@@ -142,3 +142,23 @@ def test_the_report_is_built_when_the_study_provides_it(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "coopsteer.study.report", without)
     monkeypatch.setattr(coopsteer.study, "report", without, raising=False)
     assert not build_outputs_if_available(tmp_path, echo=lambda *a: None)
+
+
+def test_any_set_of_conditions_is_driven_in_the_studys_williams_order(tmp_path, plan):
+    from coopsteer.study.design import williams_square
+
+    chosen = ("none", "fdca", "game", "override")
+    orders = [replace(plan, participant=f"P0{i + 1}", conditions=chosen).order() for i in range(4)]
+    assert orders == [tuple(chosen[j] for j in row) for row in williams_square(4)]
+    assert all(sorted(o[k] for o in orders) == sorted(chosen) for k in range(4))  # each once per position
+    assert orders[1] == condition_order("P02", "T", 11, chosen, 1)
+    # the session drives them in that order and says so in its manifest
+    quick = rig_from_dict(
+        {**plan.rig.model_dump(), "protocol": {"familiarisation_s": 0.0, "practice_lane_changes": 0}}
+    )
+    pair = replace(plan, rig=quick, conditions=("game", "fdca"))
+    session(pair, tmp_path / "out", VirtualDevice()).run()
+    manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    measured = [d["condition"] for d in manifest["drives"] if d["kind"] == "measured"]
+    assert manifest["order"] == measured == list(condition_order("P02", "T", 11, ("game", "fdca"), 1))
+    assert measured == ["fdca", "game"]  # row 1 of the square of two

@@ -15,6 +15,7 @@ from typing import Annotated
 
 import typer
 
+from coopsteer.codes import CONDITIONS
 from coopsteer.errors import reports_errors
 from coopsteer.realtime.devices import DEVICES
 
@@ -45,6 +46,12 @@ def drive(
     rig: Annotated[Path | None, Opt(help="rig settings TOML (docs/realtime.md)")] = None,
     seed: Annotated[int, Opt(help="study seed (condition order, virtual participant)")] = 2015,
     condition: Annotated[str, Opt(help="free drive: a built-in or file.py:function")] = "gain_tuned",
+    conditions: Annotated[
+        str,
+        Opt(
+            help="session: comma-separated conditions (any set other than the paper's three: Williams order)"
+        ),
+    ] = ",".join(CONDITIONS),
     duration: Annotated[float | None, Opt(help="end every drive after this many seconds")] = None,
     headless: Annotated[bool, Opt(help="no window (virtual, sdl or can device)")] = False,
     live: Annotated[bool, Opt(help="the experimenter's live dashboard in this terminal")] = False,
@@ -74,6 +81,7 @@ def drive(
     consent: Annotated[bool, Opt(help="the participant gave informed consent (needed for a person)")] = False,
 ) -> None:
     """Drive in real time: a person (or the virtual driver) at the wheel, the assist at 1 kHz."""
+    from coopsteer.cli import condition_list
     from coopsteer.realtime.config import ParticipantInfo
     from coopsteer.realtime.plan import DriveOptions, build_plan
 
@@ -83,6 +91,7 @@ def drive(
     options = DriveOptions(
         participant, scenario, device, out, config, rig, seed, condition, duration, headless, overlay,
         fullscreen, resume, strict, max_torque, max_rate, wheel, can_interface, can_channel, info,
+        condition_list(conditions),
     )  # fmt: skip
     _run_drive(build_plan(options), answers, live)
 

@@ -14,13 +14,14 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from coopsteer.codes import condition_error, is_condition
+from coopsteer.codes import CONDITIONS, condition_error, is_condition
 from coopsteer.config import ConfigError, Settings, load_config, settings_from_dict
 from coopsteer.realtime.config import ParticipantInfo, RigConfig, load_rig, with_updates
 from coopsteer.realtime.devices import DEVICES, make_device
 from coopsteer.realtime.devices.base import Device, DeviceError
 from coopsteer.realtime.session import SessionPlan
 from coopsteer.scenario.traffic import load_scenario
+from coopsteer.study.conduct import check_conditions
 
 #: The haptic period the loop can hold: 0.5 to 5 ms [s].
 DT_RANGE_S = (0.0005, 0.005)
@@ -52,6 +53,7 @@ class DriveOptions:
     can_interface: str | None = None
     can_channel: str | None = None
     info: ParticipantInfo | None = None
+    conditions: tuple[str, ...] = CONDITIONS
 
 
 def participant_info(
@@ -90,6 +92,7 @@ def _check_options(o: DriveOptions) -> None:
         raise DeviceError(f"unknown device '{o.device}'; use --device with one of {', '.join(DEVICES)}")
     if not is_condition(o.condition):
         raise ConfigError(condition_error(o.condition))
+    check_conditions(o.conditions)
     if o.duration_s is not None and not (math.isfinite(o.duration_s) and o.duration_s > 0):
         raise ConfigError(f"--duration {o.duration_s} is not a positive number of seconds")
     if not o.headless and not has_display():
@@ -129,7 +132,7 @@ def build_plan(o: DriveOptions) -> SessionPlan:
     rig = _rig(o)
     plan = SessionPlan(
         settings, rig, scenario, o.device, o.participant, o.seed, o.condition, o.duration_s, o.headless,
-        out=Path(o.out), resume=o.resume, strict=o.strict, info=o.info,
+        out=Path(o.out), resume=o.resume, strict=o.strict, info=o.info, conditions=o.conditions,
     )  # fmt: skip
     if o.participant is not None:
         plan.participant_params()  # checks the id

@@ -6,7 +6,9 @@
    participants "drove the test course several times without any OVs" (``familiarisation_s``;
    0 skips it);
 2. for each condition in the participant's counterbalanced order
-   (:func:`coopsteer.study.design.condition_order`): practice drives of the same scenario until
+   (:func:`coopsteer.study.design.condition_order`: the paper's three in a seeded random order,
+   any other set, ``--conditions``, in participant P0n's row of the study's Williams square):
+   practice drives of the same scenario until
    the participant has made ``practice_lane_changes`` lane changes (the paper: at least 10), at
    most ``max_practice_drives``; then one measured drive;
 3. a pause screen before every drive (Space starts it, Esc ends the session, N ends a
@@ -30,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from coopsteer import __version__
-from coopsteer.codes import HandSource
+from coopsteer.codes import CONDITIONS, HandSource
 from coopsteer.config import ConfigError, Settings
 from coopsteer.driver.population import Participant, sample
 from coopsteer.realtime import timing
@@ -78,6 +80,7 @@ class SessionPlan:
     resume: bool = False
     strict: bool = False
     info: ParticipantInfo | None = None
+    conditions: tuple[str, ...] = CONDITIONS
 
     @property
     def free(self) -> bool:
@@ -96,7 +99,8 @@ class SessionPlan:
     def order(self) -> tuple[str, ...]:
         if self.free:
             return (self.condition,)
-        return condition_order(self.participant, self.scenario.name, self.seed)
+        index = participant_index(self.participant)
+        return condition_order(self.participant, self.scenario.name, self.seed, self.conditions, index)
 
     def manifest(self) -> dict:
         order = self.order()

@@ -73,3 +73,10 @@ def test_study_refuses_a_bad_condition_list_in_one_line(tmp_path):
     )
     assert result.exit_code == 2 and "'nosuch' is not a condition" in result.output
     assert result.output.strip().count("\n") == 0 and not (out / "logs").exists()
+
+
+def test_every_built_in_condition_has_a_colour_of_its_own():
+    from coopsteer.study.labels import condition_color
+
+    colors = [condition_color(c) for c in BUILTIN_CONDITIONS]
+    assert len(set(colors)) == len(colors)

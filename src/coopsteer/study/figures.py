@@ -173,5 +173,10 @@ def _bars(ax, rows: pd.DataFrame, scen: str, metric: str, paper: pd.DataFrame | 
             edgecolor=colors,
             hatch="//",
         )
-    ax.set_xticks(x, [condition_label(c) for c in conds])
+    ax.set_xticks(
+        x,
+        [condition_label(c) for c in conds],
+        rotation=30 if len(conds) > 4 else 0,
+        ha="right" if len(conds) > 4 else "center",
+    )
     return out

@@ -11,8 +11,17 @@ from collections.abc import Iterable
 
 from coopsteer.codes import Condition
 
-#: Colours of the paper's conditions; others take the next colour of :data:`EXTRA_COLORS`.
-CONDITION_COLORS = {"none": "#777777", "gain_tuned": "#1f77b4", "tlc": "#d62728"}
+#: Colours of the built-in conditions, one each; others take a colour of :data:`EXTRA_COLORS`.
+CONDITION_COLORS = {
+    "none": "#777777",
+    "gain_tuned": "#1f77b4",
+    "tlc": "#d62728",
+    "fdca": "#bcbd22",
+    "loha_tlc": "#17becf",
+    "bandwidth": "#e377c2",
+    "override": "#8c564b",
+    "game": "#2ca02c",
+}
 EXTRA_COLORS = ("#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 
 #: The paper's wording of its Table 2 metrics (with units).
@@ -41,7 +50,7 @@ def ordered_conditions(keys: Iterable[str]) -> list[str]:
 
 
 def condition_color(key: str) -> str:
-    """A fixed colour per condition (the paper's three, then a palette by the key's name)."""
+    """A fixed colour per condition (each built-in its own, then a palette by the key's name)."""
     if key in CONDITION_COLORS:
         return CONDITION_COLORS[key]
     return EXTRA_COLORS[sum(map(ord, key)) % len(EXTRA_COLORS)]

@@ -23,7 +23,7 @@ except ImportError:  # pragma: no cover
     from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from coopsteer import __version__
-from coopsteer.codes import CONDITIONS, condition_error, is_condition
+from coopsteer.codes import CONDITIONS, condition_error, condition_list, is_condition
 from coopsteer.config import Settings, load_config
 from coopsteer.errors import BAD_INPUT_EXIT, UserError, one_line, reports_errors
 
@@ -88,11 +88,6 @@ def scenario_list(text: str) -> tuple[str, ...]:
     if not names:
         raise UserError("--scenarios is empty; give e.g. A,B")
     return names
-
-
-def condition_list(text: str) -> tuple[str, ...]:
-    """``"none,fdca"`` -> ``("none", "fdca")`` (the study plan checks them)."""
-    return tuple(c.strip() for c in text.split(",") if c.strip())
 
 
 def at_least_one(**counts: int) -> None:

@@ -117,6 +117,22 @@ def registered_assists() -> dict[str, importlib.metadata.EntryPoint]:
     return {ep.name: ep for ep in found if ep.name not in BUILTIN_CONDITIONS}
 
 
+def condition_list(text: str) -> tuple[str, ...]:
+    """Return the conditions of a comma-separated option (``"none, fdca"`` -> ``("none", "fdca")``).
+
+    Parameters
+    ----------
+    text : str
+        The option's value; empty items are dropped (the study plan checks what is left).
+
+    Returns
+    -------
+    tuple of str
+        The condition keys, in the order given.
+    """
+    return tuple(c.strip() for c in text.split(",") if c.strip())
+
+
 def condition_error(key: str, option: str = "--condition") -> str:
     """Return the one-line message for a ``key`` that is not a condition, naming the choices.
 

@@ -15,7 +15,7 @@ from typing import Annotated
 
 import typer
 
-from coopsteer.codes import CONDITIONS
+from coopsteer.codes import CONDITIONS, condition_list
 from coopsteer.errors import reports_errors
 from coopsteer.realtime.devices import DEVICES
 
@@ -81,7 +81,6 @@ def drive(
     consent: Annotated[bool, Opt(help="the participant gave informed consent (needed for a person)")] = False,
 ) -> None:
     """Drive in real time: a person (or the virtual driver) at the wheel, the assist at 1 kHz."""
-    from coopsteer.cli import condition_list
     from coopsteer.realtime.config import ParticipantInfo
     from coopsteer.realtime.plan import DriveOptions, build_plan
 

@@ -193,7 +193,7 @@ def solved(g, speed_mps: float, vehicle, steering) -> tuple[np.ndarray, np.ndarr
     """Kbar_h (6) and the table of K_a (grid_points x 6) for the settings ``g``, once per process.
 
     ``g`` is ``[assist.game]``; ``vehicle`` and ``steering`` the run's settings; all hashable.
-    The solves run on one BLAS thread: on 6 x 6 matrices, waking a thread pool costs 40x the work.
+    The solves run on one BLAS thread: on 6 x 6 matrices a thread pool made them 40x slower here.
     """
     a, b = plant_matrices(speed_mps, vehicle, steering)
     q_a, q_h = np.diag(g.assist_weights), np.diag(g.driver_weights)

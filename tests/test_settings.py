@@ -196,22 +196,22 @@ def test_with_condition_validates_the_condition():
 
 def test_a_driver_table_may_give_only_some_of_a_distribution(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text("[driver.lc_duration_s]\nmean = 4.5\n")
-    dist = load_config(path).driver.lc_duration_s
-    default = Settings().driver.lc_duration_s
-    assert (dist.mean, dist.sd, dist.low, dist.high) == (4.5, default.sd, default.low, default.high)
+    path.write_text("[driver.lc_speed_mps]\nmean = 1.5\n")
+    dist = load_config(path).driver.lc_speed_mps
+    default = Settings().driver.lc_speed_mps
+    assert (dist.mean, dist.sd, dist.low, dist.high) == (1.5, default.sd, default.low, default.high)
     assert load_config(path).driver.delay_s == Settings().driver.delay_s
 
 
 def test_a_partial_distribution_is_still_checked(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text("[driver.lc_duration_s]\nmean = 9.0\n")  # above the default bound of 7 s
-    with pytest.raises(ConfigError, match="driver.lc_duration_s.*low <= mean <= high.*give low and high"):
+    path.write_text("[driver.lc_speed_mps]\nmean = 9.0\n")  # above the default bound of 2.5 m/s
+    with pytest.raises(ConfigError, match="driver.lc_speed_mps.*low <= mean <= high.*give low and high"):
         load_config(path)
-    path.write_text("[driver.lc_duration_s]\nmean = 9.0\nhigh = 10.0\n")
-    assert load_config(path).driver.lc_duration_s.high == 10.0
-    path.write_text("[driver.lc_duration_s]\nmeen = 4.5\n")
-    with pytest.raises(ConfigError, match="unknown setting 'driver.lc_duration_s.meen'"):
+    path.write_text("[driver.lc_speed_mps]\nmean = 9.0\nhigh = 10.0\n")
+    assert load_config(path).driver.lc_speed_mps.high == 10.0
+    path.write_text("[driver.lc_speed_mps]\nmeen = 1.5\n")
+    with pytest.raises(ConfigError, match="unknown setting 'driver.lc_speed_mps.meen'"):
         load_config(path)
 
 

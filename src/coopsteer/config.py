@@ -297,14 +297,14 @@ def _dist(mean: float, sd: float, low: float, high: float):
 
 
 #: Default correlations of the Gaussian copula over the driver parameters (``docs/driver-model.md``):
-#: a brisk driver has short lane changes, a high steering gain and a stiff arm; perception and
+#: a brisk driver has fast lane changes, a high steering gain and a stiff arm; perception and
 #: muscle delays go together; so do wander and tolerance, and the two overtaking thresholds.
 DEFAULT_CORRELATION: dict[str, dict[str, float]] = {
     "delay_s": {"activation_s": 0.3},
-    "steer_gain": {"k_arm_nm_per_rad": 0.3, "lc_stiffening": 0.2, "lc_duration_s": -0.4},
+    "steer_gain": {"k_arm_nm_per_rad": 0.3, "lc_stiffening": 0.2, "lc_speed_mps": 0.4},
     "wander_m": {"tolerance_m": 0.4},
-    "k_arm_nm_per_rad": {"lc_stiffening": 0.3, "lc_duration_s": -0.3},
-    "lc_stiffening": {"lc_duration_s": -0.3},
+    "k_arm_nm_per_rad": {"lc_stiffening": 0.3, "lc_speed_mps": 0.3},
+    "lc_stiffening": {"lc_speed_mps": 0.3},
     "start_gap_m": {"start_ttc_s": 0.5},
     "return_gap_m": {"ahead_clear_m": 0.3},
 }
@@ -363,7 +363,6 @@ class DriverPopulationConfig(Frozen):
     preview_s: Distribution = _dist(1.2, 0.1, 0.8, 2.0)
     delay_s: Distribution = _dist(0.2, 0.04, 0.1, 0.35)
     steer_gain: Distribution = _dist(0.6, 0.1, 0.2, 1.2)
-    ff_gain: Distribution = _dist(1.0, 0.05, 0.0, 1.5)
     integral_s: Distribution = _dist(15.0, 3.0, 3.0, 60.0)
     wander_m: Distribution = _dist(0.25, 0.08, 0.0, 0.8)
     tolerance_m: Distribution = _dist(0.3, 0.1, 0.0, 1.0)
@@ -376,7 +375,8 @@ class DriverPopulationConfig(Frozen):
     motor_noise_tau_s: Distribution = _dist(0.15, 0.0, 0.15, 0.15)
     arm_inertia_kgm2: Distribution = _dist(0.06, 0.01, 0.01, 0.2)
     arm_damping_nms_per_rad: Distribution = _dist(0.5, 0.1, 0.05, 2.0)
-    lc_duration_s: Distribution = _dist(4.0, 0.5, 3.0, 7.0)
+    lc_speed_mps: Distribution = _dist(1.3, 0.3, 0.5, 2.5)
+    ease_s: Distribution = _dist(0.5, 0.1, 0.2, 1.5)
     start_gap_m: Distribution = _dist(45.0, 8.0, 20.0, 75.0)
     start_ttc_s: Distribution = _dist(7.0, 1.0, 3.0, 15.0)
     return_gap_m: Distribution = _dist(20.0, 5.0, 8.0, 40.0)

@@ -1,4 +1,4 @@
-"""The virtual participant: population draws, the lane-change plan, wander and satisficing."""
+"""The virtual participant: population draws, the closed-loop lane change, wander and satisficing."""
 
 import math
 
@@ -7,8 +7,8 @@ import pytest
 
 from coopsteer.config import DriverPopulationConfig, settings_from_dict
 from coopsteer.driver.population import PARAMETERS, sample
-from coopsteer.driver.steering import ou_factors, ou_step, satisficed, smooth_wander
-from coopsteer.driver.tactical import blend, may_return, reference_at, wants_to_overtake
+from coopsteer.driver.steering import ease, ou_factors, ou_step, satisficed, smooth_wander, wanted_speed
+from coopsteer.driver.tactical import SETTLED_M, SETTLED_MPS, may_return, settled, wants_to_overtake
 
 
 def test_a_participant_is_the_same_whatever_the_population_size():
@@ -36,8 +36,8 @@ def test_independent_draws_respect_bounds_and_are_independent_between_parameters
 def test_population_settings_are_validated():
     from coopsteer.config import ConfigError
 
-    with pytest.raises(ConfigError, match="lc_duration_s"):
-        settings_from_dict({"driver": {"lc_duration_s": {"mean": 9.0, "sd": 1.0, "low": 3.0, "high": 7.0}}})
+    with pytest.raises(ConfigError, match="lc_speed_mps"):
+        settings_from_dict({"driver": {"lc_speed_mps": {"mean": 9.0, "sd": 1.0, "low": 0.5, "high": 2.5}}})
 
 
 def test_without_hands_gives_no_muscle_and_no_arm():
@@ -45,22 +45,34 @@ def test_without_hands_gives_no_muscle_and_no_arm():
     assert p.k_arm_nm_per_rad == p.arm_inertia_kgm2 == p.arm_damping_nms_per_rad == p.steer_gain == 0.0
 
 
-def test_lane_change_plan_starts_from_the_perceived_state_and_rests_at_the_lane():
-    y0, v0, y1, T = 0.4, 0.3, -3.0, 4.0
-    pos, vel, acc = reference_at(10.0, 10.0, y0, v0, y1, T)
-    assert (pos, vel, acc) == pytest.approx((y0, v0, 0.0))
-    pos, vel, acc = reference_at(14.0 - 1e-9, 10.0, y0, v0, y1, T)
-    assert (pos, vel, acc) == pytest.approx((y1, 0.0, 0.0), abs=1e-6)
-    assert reference_at(20.0, 10.0, y0, v0, y1, T) == (y1, 0.0, 0.0)
-    # velocity is the derivative of position
-    h = 1e-6
-    p_plus, _, _ = reference_at(11.5 + h, 10.0, y0, v0, y1, T)
-    p_minus, _, _ = reference_at(11.5 - h, 10.0, y0, v0, y1, T)
-    assert (p_plus - p_minus) / (2 * h) == pytest.approx(reference_at(11.5, 10.0, y0, v0, y1, T)[1], rel=1e-6)
-    # from rest, the classic minimum-jerk peak speed 1.875 D / T at mid-change
-    assert reference_at(2.0, 0.0, 0.0, 0.0, -3.0, 4.0)[1] == pytest.approx(-1.875 * 3.0 / 4.0)
-    assert blend(0.0, 0.0, 4.0) == 0.0 and blend(9.0, 0.0, 4.0) == 1.0
-    assert blend(2.0, 0.0, 4.0) == pytest.approx(0.5)
+def test_the_wanted_lateral_speed_reaches_the_aim_within_the_preview_but_no_faster_than_the_cap():
+    assert wanted_speed(0.3, 0.0, 1.2, 1.3) == pytest.approx(0.25)  # lane keeping: Kondo's aim
+    assert wanted_speed(-3.0, 0.0, 1.2, 1.3) == -1.3  # a lane change: the cap binds
+    assert wanted_speed(-3.0, -2.9, 1.2, 1.3) == pytest.approx(-0.1 / 1.2)  # arriving: it eases off
+    assert wanted_speed(-3.0, 0.0, 1.2, 0.0) == 0.0
+
+
+def test_easing_into_a_lane_change_is_two_equal_lags_from_zero():
+    dt, tau, cap = 0.01, 0.5, 1.3
+    factor = math.exp(-dt / tau)
+    first = value = 0.0
+    out = []
+    for _ in range(400):
+        first, value = ease(first, value, cap, factor)
+        out.append(value)
+    out = np.array(out)
+    t = dt * np.arange(1, out.size + 1)
+    # the step response of two equal lags, cap (1 - (1 + t/tau) exp(-t/tau)), to within a step
+    assert out == pytest.approx(cap * (1.0 - (1.0 + t / tau) * np.exp(-t / tau)), abs=cap * dt / tau)
+    accel = np.diff(out) / dt
+    assert accel[0] < 0.15 * accel.max()  # starts without a jump in lateral acceleration (to a step)
+    assert t[np.argmax(accel)] == pytest.approx(tau, abs=2 * dt)  # which peaks after ease_s
+
+
+def test_a_lane_change_ends_when_the_driver_sees_itself_settled():
+    assert settled(-3.0, 0.0, -3.0)
+    assert not settled(-3.0 + 1.01 * SETTLED_M, 0.0, -3.0)
+    assert not settled(-3.0, 1.01 * SETTLED_MPS, -3.0)
 
 
 def test_satisficing_dead_zone():
@@ -115,3 +127,42 @@ def test_arm_conflict_and_signal_dependent_noise():
     assert conflict_target(0.0, 0.5, 0.05) == 1.0
     assert motor_noise(0.2, 0.0, 0.3) == 0.2
     assert motor_noise(0.2, -2.0, 0.5) == pytest.approx(0.4)  # grows with |tau|, either sign
+
+
+def _lane_changes_of(participant, condition="none"):
+    """Times [s] from each lane-change start to the marker crossing, peak |ydot| [m/s] and peak
+    |tau_c| [N*m] in the lane changes of a Scenario A trial."""
+    from coopsteer.config import Settings
+    from coopsteer.scenario import load_scenario
+    from coopsteer.sim.run import Trial, run_trial
+
+    trial = Trial(Settings().with_condition(condition), participant, load_scenario("A"), 7)
+    log = run_trial(trial).log
+    change = (log["maneuver"] == 1).astype(int)
+    starts = np.flatnonzero(np.diff(change) == 1) + 1
+    side = np.sign(log["y"] + 1.5)  # the marker between the travel lane (0 m) and the next (-3 m)
+    crossings = np.flatnonzero(np.diff(side) != 0) + 1
+    to_cross = [log["t"][crossings[crossings > i][0]] - log["t"][i] for i in starts]
+    return np.array(to_cross), np.abs(log["ydot"]).max(), np.abs(log["tau_c"][change == 1]).max()
+
+
+def test_lane_changes_emerge_from_the_drivers_briskness_not_from_a_planned_duration():
+    from dataclasses import replace
+
+    base = sample(1, 4)[0]
+    calm, _, _ = _lane_changes_of(replace(base, lc_speed_mps=0.9))
+    brisk, peak, _ = _lane_changes_of(replace(base, lc_speed_mps=1.8))
+    assert len(calm) == len(brisk) >= 2
+    assert np.median(brisk) < 0.85 * np.median(calm)  # a brisker driver reaches the line sooner
+    assert 1.0 < peak < 2.2  # and its lateral speed follows its cap (overshoot is bounded)
+
+
+def test_a_driver_pushes_harder_when_the_assist_holds_the_car_back():
+    from dataclasses import replace
+
+    person = replace(sample(1, 4)[0], lc_speed_mps=1.3)
+    alone, _, torque_alone = _lane_changes_of(person, "none")
+    # TLC holds the car in its lane until the line is near: the closed-loop driver answers with torque
+    held, _, torque_held = _lane_changes_of(person, "tlc")
+    assert torque_held > 1.1 * torque_alone
+    assert np.median(held) < 1.5 * np.median(alone)  # and still reaches the line

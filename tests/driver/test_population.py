@@ -47,10 +47,10 @@ def test_default_draw_has_the_stated_rank_correlations_and_marginals():
         for b, r in row.items():
             expected = 6 / np.pi * np.arcsin(r / 2)  # Spearman's rho of a Gaussian copula
             assert table[a].corr(table[b], method="spearman") == pytest.approx(expected, abs=0.06), (a, b)
-    assert abs(table["preview_s"].corr(table["lc_duration_s"], method="spearman")) < 0.06
-    d = pop.lc_duration_s
-    assert table["lc_duration_s"].between(d.low, d.high).all()
-    assert table["lc_duration_s"].median() == pytest.approx(d.mean, abs=0.05)
+    assert abs(table["preview_s"].corr(table["lc_speed_mps"], method="spearman")) < 0.06
+    d = pop.lc_speed_mps
+    assert table["lc_speed_mps"].between(d.low, d.high).all()
+    assert table["lc_speed_mps"].median() == pytest.approx(d.mean, abs=0.05)
 
 
 def test_correlated_participant_is_the_same_whatever_the_population_size():
@@ -61,7 +61,7 @@ def test_correlated_participant_is_the_same_whatever_the_population_size():
     ("driver", "message"),
     [
         (
-            {"correlation": {"steer_gain": {"k_arm_nm_per_rad": 0.95, "lc_duration_s": 0.95}}},
+            {"correlation": {"steer_gain": {"k_arm_nm_per_rad": 0.95, "lc_speed_mps": 0.95}}},
             "positive definite",
         ),
         ({"correlation": {"steer_gain": {"nonsense": 0.2}}}, "'nonsense' is not a driver parameter"),
@@ -79,11 +79,11 @@ def test_bad_population_settings_are_one_line_errors(driver, message):
 
 
 def test_a_pair_given_either_way_round_replaces_the_default():
-    pop = settings_from_dict({"driver": {"correlation": {"lc_duration_s": {"steer_gain": -0.1}}}}).driver
+    pop = settings_from_dict({"driver": {"correlation": {"lc_speed_mps": {"steer_gain": -0.1}}}}).driver
     c = pop.correlation_matrix(list(PARAMETERS))
-    i, j = PARAMETERS.index("steer_gain"), PARAMETERS.index("lc_duration_s")
+    i, j = PARAMETERS.index("steer_gain"), PARAMETERS.index("lc_speed_mps")
     assert c[i, j] == c[j, i] == -0.1
-    assert pop.correlation["k_arm_nm_per_rad"]["lc_duration_s"] == -0.3  # other defaults kept
+    assert pop.correlation["k_arm_nm_per_rad"]["lc_speed_mps"] == 0.3  # other defaults kept
 
 
 def test_population_command_writes_table_manifest_figures_and_keeps_another_population(tmp_path):
@@ -104,7 +104,7 @@ def test_population_command_writes_table_manifest_figures_and_keeps_another_popu
 
 def test_population_command_refuses_a_bad_matrix_and_writes_nothing(tmp_path):
     cfg = tmp_path / "bad.toml"
-    cfg.write_text("[driver.correlation.steer_gain]\nk_arm_nm_per_rad = 0.95\nlc_duration_s = 0.95\n")
+    cfg.write_text("[driver.correlation.steer_gain]\nk_arm_nm_per_rad = 0.95\nlc_speed_mps = 0.95\n")
     out = tmp_path / "pop"
     result = CliRunner().invoke(app, ["population", "--out", str(out), "-c", str(cfg)])
     assert result.exit_code == 2 and "positive definite" in result.output

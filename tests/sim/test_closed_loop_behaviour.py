@@ -72,13 +72,17 @@ def test_gain_tuned_lane_change_runs_through_state_ii_and_switches_when_the_gain
         assert len(windows) == LANE_CHANGES[scen]
         for i0, i1 in windows:
             w = frame.iloc[i0 : i1 + 300]  # the change and 3 s after it
-            direction = np.sign(w["y_ref"].iloc[-1] - w["y_ref"].iloc[0])
+            direction = np.sign(w["y_ref"].iloc[-1] - frame["y_ref"].iloc[i0 - 1])
             opposed.append((w["state"] == 2).any())
             steps = np.diff(w["y_d"].to_numpy())
             moved = steps[steps != 0]
-            switched.append(w["K"].min() <= DELTA_SQ_K0)
-            if not switched[-1]:
+            # the log is sampled at 100 Hz, the assist decides at 1 kHz: K may pass delta^2 K0
+            # between two rows, so a minimum just above it is undecided
+            switched.append(moved.size > 0)
+            if w["K"].min() > 1.1 * DELTA_SQ_K0:
                 assert moved.size == 0, (scen, pid, w["t"].iloc[0], moved)
+            if not switched[-1]:
+                assert w["K"].min() > DELTA_SQ_K0, (scen, pid, w["t"].iloc[0])
                 continue
             assert moved.size == 1 and np.sign(moved[0]) == direction, (scen, pid, w["t"].iloc[0], moved)
             after = np.flatnonzero(steps != 0)[0]

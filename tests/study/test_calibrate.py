@@ -41,11 +41,11 @@ def test_findings_are_soft_constraints_but_following_is_never_rewarded():
 
 def test_parameters_means_sds_and_plant_settings():
     s = Settings()
-    assert cal.current_value(s, "driver.lc_duration_s") == s.driver.lc_duration_s.mean
-    assert cal.current_value(s, "driver.lc_duration_s.sd") == s.driver.lc_duration_s.sd
+    assert cal.current_value(s, "driver.lc_speed_mps") == s.driver.lc_speed_mps.mean
+    assert cal.current_value(s, "driver.lc_speed_mps.sd") == s.driver.lc_speed_mps.sd
     assert cal.current_value(s, "vehicle.feel_factor") == s.vehicle.feel_factor
-    changed = cal.with_values(s, {"driver.lc_duration_s.sd": 0.9, "driver.wander_m": 5.0})
-    assert changed.driver.lc_duration_s.sd == 0.9 and changed.driver.wander_m.mean == s.driver.wander_m.high
+    changed = cal.with_values(s, {"driver.lc_speed_mps.sd": 0.9, "driver.wander_m": 5.0})
+    assert changed.driver.lc_speed_mps.sd == 0.9 and changed.driver.wander_m.mean == s.driver.wander_m.high
     space = cal.search_space(s, ["driver.delay_s", "vehicle.feel_factor"], 0.5)
     assert space["driver.delay_s"] == pytest.approx((0.1, 0.3))
     assert space["vehicle.feel_factor"] == pytest.approx((0.175, 0.525))

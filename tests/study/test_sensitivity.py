@@ -27,11 +27,11 @@ def test_ranges_are_parsed_and_checked_against_the_settings_bounds():
             parse_range(bad)
     s = Settings()
     check_range(s, "estimator.window_s", 0.2, 30.0)  # le 30: the bound itself is allowed
-    check_range(s, "driver.lc_duration_s", 3.0, 7.0)  # a driver mean within its distribution's bounds
+    check_range(s, "driver.lc_speed_mps", 0.5, 2.5)  # a driver mean within its distribution's bounds
     for key, low, high, words in (
         ("estimator.window_s", 0.0, 2.0, r"range \(0, 30\]"),
         ("assist.gain_tuned.delta_sq", 0.1, 1.0, r"range \(0, 1\)"),
-        ("driver.lc_duration_s", 2.0, 5.0, r"range \[3, 7\]"),
+        ("driver.lc_speed_mps", 0.2, 2.0, r"range \[0.5, 2.5\]"),
         ("sim.log_every", 1.0, 5.0, "int setting"),
         ("estimator.nothing", 1.0, 2.0, "not a setting"),
     ):

@@ -2,7 +2,7 @@
 
 The driver's parameter record ``p.driver`` and state record ``s.driver`` are declared here;
 :func:`driver_params` computes the parameters from one participant. The driver carries its
-own model of the car (the speed and the angle that gives a curvature), as a person does.
+own model of the car (the wheel angle that gives a curvature at its speed), as a person does.
 """
 
 from __future__ import annotations
@@ -18,13 +18,10 @@ PARAMS = (
     ("dt_s", "f8", "s", "the driver's update period (tactical and operational layers)"),
     ("delay_n", "i8", "-", "perception delay in driver updates"),
     ("delay_s", "f8", "s", "perception delay, delay_n * dt_s"),
-    ("lead_s", "f8", "s", "how far ahead the plan is read: delay + activation"),
-    ("ff_gain", "f8", "-", "gain of the anticipatory channel"),
+    ("lead_s", "f8", "s", "how far the driver predicts the perceived position: delay + activation"),
     ("preview_s", "f8", "s", "preview time t_p of the compensatory channel"),
     ("reach_m", "f8", "m", "preview distance V t_p"),
     ("steer_angle_gain", "f8", "rad*m", "g G_s (L + K_us V^2) of Kondo's law"),
-    ("angle_per_curvature_rad_m", "f8", "rad*m", "G_s (L + K_us V^2): wheel angle per path curvature"),
-    ("speed_sq", "f8", "m^2/s^2", "V^2, the driver's model of the speed"),
     ("tolerance_m", "f8", "m", "half-width of the satisficing band"),
     ("integral_s", "f8", "s", "T_i of the integral channel"),
     ("integral_bound_m", "f8", "m", "anti-windup bound of the integral (one lane width)"),
@@ -38,7 +35,8 @@ PARAMS = (
     ("aligning_model_nm_per_rad", "f8", "N*m/rad", "the aligning-torque gradient the driver holds against"),
     ("i_arm_kgm2", "f8", "kg*m^2", "I_dr of Eq. 2"),
     ("b_arm_nms_per_rad", "f8", "N*m*s/rad", "b_dr of Eq. 2"),
-    ("lc_duration_s", "f8", "s", "duration of a planned lane change"),
+    ("lc_speed_mps", "f8", "m/s", "the largest lateral speed the driver asks for (lane-change briskness)"),
+    ("ease_factor", "f8", "-", "exp(-dt / ease_s) of the easing into a lane change, at the driver rate"),
     ("start_gap_m", "f8", "m", "gap ahead that starts an overtaking"),
     ("start_ttc_s", "f8", "s", "time to reach the vehicle ahead that starts an overtaking"),
     ("return_gap_m", "f8", "m", "free travel lane behind the CG needed to return"),
@@ -57,10 +55,10 @@ STATE = (
     ("delay_pos", "i8", "-", "next slot of the perception delay line"),
     ("lane_changes", "i8", "-", "lane changes started"),
     ("lc_t0", "f8", "s", "start time of the current lane change"),
-    ("lc_from", "f8", "m", "perceived lateral position at its start"),
-    ("lc_v0", "f8", "m/s", "perceived lateral velocity at its start"),
-    ("lc_to", "f8", "m", "centre of the lane it goes to"),
+    ("lc_to", "f8", "m", "where the lane change goes: the new lane's centre plus the driver's offset"),
     ("y_ref", "f8", "m", "the driver's own lateral reference"),
+    ("cap_first", "f8", "m/s", "first stage of the easing of the lateral-speed cap"),
+    ("speed_cap", "f8", "m/s", "the largest lateral speed the driver allows itself now"),
     ("wander_raw", "f8", "m", "first stage of the lane wander"),
     ("wander", "f8", "m", "lane wander offset"),
     ("noise_held", "f8", "N*m", "motor noise at the driver rate"),
@@ -100,12 +98,9 @@ def driver_params(
         delay_n=delay_n,
         delay_s=delay_n * driver_dt_s,
         lead_s=pr.delay_s + pr.activation_s,
-        ff_gain=pr.ff_gain,
         preview_s=pr.preview_s,
         reach_m=v * pr.preview_s,
         steer_angle_gain=pr.steer_gain * vehicle.steering_ratio * curvature_to_delta,
-        angle_per_curvature_rad_m=vehicle.steering_ratio * curvature_to_delta,
-        speed_sq=v * v,
         tolerance_m=pr.tolerance_m,
         integral_s=pr.integral_s,
         integral_bound_m=lane_width_m,
@@ -119,7 +114,8 @@ def driver_params(
         aligning_model_nm_per_rad=pr.sat_comp * aligning_gradient,
         i_arm_kgm2=pr.arm_inertia_kgm2,
         b_arm_nms_per_rad=pr.arm_damping_nms_per_rad,
-        lc_duration_s=pr.lc_duration_s,
+        lc_speed_mps=pr.lc_speed_mps,
+        ease_factor=decay_factor(driver_dt_s, pr.ease_s),
         start_gap_m=pr.start_gap_m,
         start_ttc_s=pr.start_ttc_s,
         return_gap_m=pr.return_gap_m,

@@ -28,7 +28,6 @@ class Participant:
     preview_s: float
     delay_s: float
     steer_gain: float
-    ff_gain: float
     integral_s: float
     wander_m: float
     tolerance_m: float
@@ -41,7 +40,8 @@ class Participant:
     motor_noise_tau_s: float
     arm_inertia_kgm2: float
     arm_damping_nms_per_rad: float
-    lc_duration_s: float
+    lc_speed_mps: float
+    ease_s: float
     start_gap_m: float
     start_ttc_s: float
     return_gap_m: float
@@ -59,7 +59,6 @@ class Participant:
         """The same participant with hands off the wheel: tau_msl = 0, I_dr = b_dr = 0."""
         zero = (
             "steer_gain",
-            "ff_gain",
             "wander_m",
             "k_arm_nm_per_rad",
             "sat_comp",

@@ -1,24 +1,27 @@
-"""Operational layer: anticipatory and compensatory steering, lane wander, satisficing.
+"""Operational layer: one preview law in closed loop on what the driver sees, lane wander, satisficing.
 
-Two channels, in the spirit of the two-point model (Salvucci & Gray 2004) and the LAMIH model
-(Saleh, Mars & Sentouh): an anticipatory (feed-forward) channel steers the curvature of the
-driver's own planned path, and a compensatory channel is Kondo's (1958) first-order preview
-law, as Eq. 11 of the paper uses for the assist — aim at a point ``t_p`` ahead and command the
-angle that puts the vehicle there on a circular arc:
+The driver aims at a point of its lane — the lane centre plus its own offset and its wander —
+and steers on the preview error, Kondo's (1958) first-order preview law as Eq. 11 of the paper
+uses for the assist, with the far point of the two-point model (Salvucci & Gray 2004) as the
+preview point and its near-point integral as the integral channel:
 
-    theta_cmd = G_s (L + K_us V^2) [ f a_ref(t + lead) / V^2  +  g 2 (e_prev + I) / (V t_p)^2 ],
-    e_prev = S((y_aim + v_ref t_p) - (y + ydot t_p)),    dI/dt = S(y_aim - y) / T_i.
+    v_want = clip((y_aim - y) / t_p, -v_max, v_max),     e_prev = S(t_p (v_want - ydot)),
+    theta_cmd = g G_s (L + K_us V^2) 2 (e_prev + I) / (V t_p)^2,    dI/dt = e_prev / T_i.
 
-``lead`` = delay + activation (the driver anticipates its own lags); ``y`` and ``ydot`` are
-perceived with a delay ``delay_s`` (about 0.2 s) and the plan is taken at t - delay so that it
-lines up with them; ``T_i`` is ``integral_s`` (the k_I term of the two-point model: it lets a
-person overcome a persistent opposing torque). The aim is the plan plus lane wander, a
-second-order Gauss-Markov offset (an Ornstein-Uhlenbeck process through a lag of the same time
-constant ``wander_tau_s``, so the path is smooth) of standard deviation ``wander_m``. ``S`` is
-the satisficing dead zone (Boer 1999; Summala 2007, :func:`satisficed`) of half-width
-``tolerance_m``: within it the assist, not the driver, centres the car; in an active lane change
-the band closes (scaled by 1 - the co-contraction level of the neuromuscular layer). This layer
-runs at the driver's update rate (100 Hz); the neuromuscular layer at the step rate.
+``y`` and ``ydot`` are perceived with a delay ``delay_s`` (about 0.2 s). Uncapped, ``t_p
+(v_want - ydot) = y_aim - (y + ydot t_p)`` is Kondo's preview error. A lane change moves the aim
+to the next lane at once (as the two-point model shifts its near and far points); the driver
+then asks for at most ``v_max`` = ``lc_speed_mps`` of lateral speed, so the lane change has no
+planned duration: it emerges from the driver's briskness, its gains and delays, the car and
+whatever pushes on the wheel. An assist that holds the car back leaves a preview error, which
+the integral (``T_i`` = ``integral_s``) turns into a growing command — the driver pushes harder.
+The wander is a second-order Gauss-Markov offset (an Ornstein-Uhlenbeck process through a lag
+of the same time constant ``wander_tau_s``, so the path is smooth) of standard deviation
+``wander_m``. ``S`` is the satisficing dead zone (Boer 1999; Summala 2007, :func:`satisficed`)
+of half-width ``tolerance_m``: within it the assist, not the driver, centres the car; it closes
+near the lane boundary (:func:`boundary_tolerance`) and in a lane change (scaled by 1 - the
+co-contraction level of the neuromuscular layer). This layer runs at the driver's update rate
+(100 Hz); the neuromuscular layer at the step rate.
 """
 
 import math
@@ -57,7 +60,7 @@ def satisficed(error, tolerance):
 def compensatory_angle(e_prev, integral, p):
     """Compensatory channel [rad wheel angle]: Kondo's preview law with integral action.
 
-    ``e_prev`` is the (satisficed) preview error [m], ``integral`` the accumulated lateral
+    ``e_prev`` is the (satisficed) preview error [m], ``integral`` the accumulated preview
     error [m] (the k_I term of Salvucci & Gray's two-point model); ``p`` (``p.driver``) holds
     the participant's gain on Kondo's circular-arc law theta = G_s (L + K_us V^2) 2 e / (V t_p)^2
     as ``steer_angle_gain`` = g G_s (L + K_us V^2) and the preview reach ``reach_m`` = V t_p.
@@ -82,19 +85,33 @@ def boundary_tolerance(tolerance, y, ydot, center, half_width, boundary_tlc_s):
 
 @jit
 def integrate_error(integral, error, integral_s, dt, bound):
-    """Integral of the lateral error [m]: integral + dt * error / T_i, clipped to +-bound (anti-windup)."""
+    """Integral of the preview error [m]: integral + dt * error / T_i, clipped to +-bound (anti-windup)."""
     return min(max(integral + dt * error / integral_s, -bound), bound)
 
 
 @jit
-def feedforward_angle(accel_ref, p):
-    """Anticipatory channel [rad wheel angle]: the angle giving lateral acceleration ``accel_ref``.
+def wanted_speed(y_aim, y, preview_s, max_speed_mps):
+    """The lateral speed [m/s] the driver asks for: (y_aim - y) / t_p, capped at +-``max_speed_mps``.
 
-    On the steady single-track model delta = (L + K_us V^2) a / V^2, and theta = G_s delta;
-    ``p`` (``p.driver``) holds the driver's model of the car, ``angle_per_curvature_rad_m`` =
-    G_s (L + K_us V^2) and ``speed_sq`` = V^2.
+    Reaching the aim within the preview time, but no faster than the driver's own briskness
+    (``lc_speed_mps``): in lane keeping the cap hardly ever binds; in a lane change it sets the
+    lateral speed of the middle of the manoeuvre.
     """
-    return p.angle_per_curvature_rad_m * accel_ref / p.speed_sq
+    return min(max((y_aim - y) / preview_s, -max_speed_mps), max_speed_mps)
+
+
+@jit
+def ease(first, cap, target, factor):
+    """The driver easing into a lane change: its lateral-speed cap [m/s] through two equal lags.
+
+    Returns ``(first, cap)`` after one driver update towards ``target`` (``lc_speed_mps``), with
+    ``factor`` = exp(-dt / ``ease_s``). A lane change restarts the cap from zero, so the lateral
+    speed asked for rises as a smooth S: the lateral acceleration starts at zero and peaks after
+    ``ease_s``, and the wheel angle rises with a bell-shaped rate (Benderius & Markkula 2014).
+    In lane keeping the cap rests at ``lc_speed_mps`` and corrections are not slowed.
+    """
+    first = target + (first - target) * factor
+    return first, first + (cap - first) * factor
 
 
 @jit

@@ -9,46 +9,22 @@ acceptance after Gipps 1986 / Toledo 2007), with the participant's own threshold
 * in the overtaking lane, return when the travel lane is free from ``return_gap_m`` behind
   the host's CG to ``ahead_clear_m`` ahead of it (the overtaken vehicles are far enough
   behind and nothing is beside), so the host never cuts in;
-* a lane change is a minimum-jerk reference (Flash & Hogan 1985) of ``lc_duration_s`` from
-  the perceived position and lateral velocity to rest at the new lane's centre.
+* a lane change moves the driver's aim to the new lane (``driver/steering.py`` steers there in
+  closed loop) and ends when the driver sees itself settled there (:func:`settled`).
 """
 
 from coopsteer._jit import jit
 
-
-@jit
-def blend(t, t0, duration_s):
-    """Minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 of s = (t - t0) / duration, clipped to [0, 1].
-
-    Fades the driver's lane wander out of the old lane and into the new one during a change:
-    the plan starts at the perceived position, which holds the old wander already.
-    """
-    x = min(max((t - t0) / duration_s, 0.0), 1.0)
-    return x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
+#: A lane change ends when the perceived CG is this close to where it goes [m] ...
+SETTLED_M = 0.2
+#: ... and its perceived lateral speed below this [m/s] (our choice).
+SETTLED_MPS = 0.1
 
 
 @jit
-def reference_at(t, t0, y0, v0, y1, duration_s):
-    """The driver's lane-change reference at time ``t``: position [m], velocity [m/s], acceleration [m/s^2].
-
-    The minimum-jerk quintic (Flash & Hogan 1985) from the perceived state at the start
-    (position ``y0``, lateral velocity ``v0``, no acceleration) at ``t0`` to rest at ``y1``
-    after ``duration_s``. Before ``t0`` it extrapolates the start state; after the end it rests.
-    """
-    tau = t - t0
-    if tau <= 0.0:
-        return y0 + v0 * tau, v0, 0.0
-    if tau >= duration_s:
-        return y1, 0.0, 0.0
-    big_t = duration_s
-    h = y1 - y0
-    a3 = (10.0 * h - 6.0 * v0 * big_t) / big_t**3
-    a4 = (-15.0 * h + 8.0 * v0 * big_t) / big_t**4
-    a5 = (6.0 * h - 3.0 * v0 * big_t) / big_t**5
-    pos = y0 + tau * (v0 + tau * tau * (a3 + tau * (a4 + tau * a5)))
-    vel = v0 + tau * tau * (3.0 * a3 + tau * (4.0 * a4 + 5.0 * a5 * tau))
-    acc = tau * (6.0 * a3 + tau * (12.0 * a4 + 20.0 * a5 * tau))
-    return pos, vel, acc
+def settled(y_seen, ydot_seen, y_to):
+    """True when the driver sees itself arrived: |y - y_to| < SETTLED_M and |ydot| < SETTLED_MPS."""
+    return abs(y_seen - y_to) < SETTLED_M and abs(ydot_seen) < SETTLED_MPS
 
 
 @jit

@@ -130,8 +130,9 @@ def pack_params(
 
 def initial_state(params: np.ndarray, user=None) -> np.ndarray:
     """The state record at t = 0, before the first decision: centred in the travel lane, wheel
-    straight, nothing felt yet, status I. The first decision (``sim.step.decide``) completes it.
-    ``user`` is the user assist the params were packed for, if any."""
+    straight, nothing felt yet, status I, the driver at ease in its lane. The first decision
+    (``sim.step.decide``) completes it. ``user`` is the user assist the params were packed for,
+    if any."""
     s = np.zeros(1, dtype=state_dtype(user))
     rec = s[0]
     rec["assist"]["fault_t"] = np.nan
@@ -144,4 +145,6 @@ def initial_state(params: np.ndarray, user=None) -> np.ndarray:
     rec["traffic"]["return_behind"] = np.inf
     rec["traffic"]["return_ahead"] = np.inf
     rec["estimator"]["status"] = 1
+    cap = params[0]["driver"]["lc_speed_mps"]
+    rec["driver"]["cap_first"] = rec["driver"]["speed_cap"] = cap  # keeping its lane, at ease
     return s

@@ -31,13 +31,14 @@ from coopsteer.driver.neuromuscular import (
 from coopsteer.driver.steering import (
     boundary_tolerance,
     compensatory_angle,
-    feedforward_angle,
+    ease,
     integrate_error,
     ou_step,
     satisficed,
     smooth_wander,
+    wanted_speed,
 )
-from coopsteer.driver.tactical import blend, may_return, reference_at, wants_to_overtake
+from coopsteer.driver.tactical import may_return, settled, wants_to_overtake
 from coopsteer.estimation.cooperative import update_estimate
 from coopsteer.model.road import lane_center, lane_of
 from coopsteer.model.steering import advance_wheel
@@ -107,16 +108,17 @@ def perceive_traffic(s, p, traffic):
 
 
 @jit
-def start_lane_change(sd, pr, t, to_lane, y_seen, ydot_seen, offset_m):
-    """Begin a minimum-jerk lane change of ``s.driver`` from the perceived state to ``to_lane``
-    (to the driver's preferred place in it: the centre plus ``offset_m``)."""
+def start_lane_change(sd, pr, t, to_lane, offset_m):
+    """Begin a lane change of ``s.driver`` to ``to_lane``: the aim moves to the driver's preferred
+    place in it (the centre plus ``offset_m``) and the lateral speed the driver allows itself
+    starts again from zero (:func:`coopsteer.driver.steering.ease`); :func:`driver_decide` steers
+    there in closed loop."""
     sd.mode = Maneuver.CHANGE
     sd.lc_t0 = t
-    sd.lc_from = y_seen
-    sd.lc_v0 = ydot_seen
     sd.lc_to = lane_center(to_lane, pr.lane_width_m, pr.side) + offset_m
     sd.lane = to_lane
     sd.lane_changes += 1
+    sd.cap_first = sd.speed_cap = 0.0
 
 
 @jit
@@ -132,53 +134,48 @@ def perceive_delayed(sd, pd, delay, y, ydot):
 
 @jit
 def choose_lane(sd, pd, pr, st, t, y_seen, ydot_seen):
-    """Tactical layer: overtake a slower vehicle ahead, return when clear, end a lane change."""
+    """Tactical layer: overtake a slower vehicle ahead, return when clear, end a lane change
+    when the driver sees itself settled in the new lane."""
     if sd.mode == Maneuver.KEEP:
         if sd.lane + 1 < pr.n_lanes and wants_to_overtake(
             st.lane_gap, st.lane_closing, pd.start_gap_m, pd.start_ttc_s
         ):
-            start_lane_change(sd, pr, t, sd.lane + 1, y_seen, ydot_seen, pd.offset_m)
+            start_lane_change(sd, pr, t, sd.lane + 1, pd.offset_m)
         elif sd.lane > 0 and may_return(st.return_behind, st.return_ahead, pd.return_gap_m, pd.ahead_clear_m):
-            start_lane_change(sd, pr, t, sd.lane - 1, y_seen, ydot_seen, pd.offset_m)
-    elif t >= sd.lc_t0 + pd.lc_duration_s:
+            start_lane_change(sd, pr, t, sd.lane - 1, pd.offset_m)
+    elif settled(y_seen, ydot_seen, sd.lc_to + sd.wander):
         sd.mode = Maneuver.KEEP
 
 
 @jit
 def driver_decide(s, p, delay, noise):
-    """Tactical and operational layers at the driver rate: perception, lane choice, commanded angle."""
+    """Tactical and operational layers at the driver rate: perception, lane choice, commanded angle.
+
+    One preview law in closed loop on the perceived (delayed) state, lane keeping and lane
+    changes alike (``coopsteer.driver.steering``): the aim is the driver's place in its lane
+    plus wander, never so far off the centre that a wheel would cross a marker; the lateral
+    speed it asks for is capped by its briskness ``lc_speed_mps``.
+    """
     sd, pd, pr, t = s.driver, p.driver, p.road, s.run.t
     y_seen, ydot_seen = perceive_delayed(sd, pd, delay, s.vehicle.y, s.vehicle.ydot)
     choose_lane(sd, pd, pr, s.traffic, t, y_seen, ydot_seen)
-    # operational layer: the plan where the perceived (delayed) vehicle should be, and ahead
-    accel_ahead = 0.0
-    if sd.mode == Maneuver.CHANGE:
-        sd.y_ref, _, _ = reference_at(t, sd.lc_t0, sd.lc_from, sd.lc_v0, sd.lc_to, pd.lc_duration_s)
-        _, _, accel_ahead = reference_at(
-            t + pd.lead_s, sd.lc_t0, sd.lc_from, sd.lc_v0, sd.lc_to, pd.lc_duration_s
-        )
-        y_then, v_then, _ = reference_at(
-            t - pd.delay_s, sd.lc_t0, sd.lc_from, sd.lc_v0, sd.lc_to, pd.lc_duration_s
-        )
-        wander_share = blend(t - pd.delay_s, sd.lc_t0, pd.lc_duration_s)
-    else:
-        sd.y_ref = lane_center(sd.lane, pr.lane_width_m, pr.side) + pd.offset_m
-        y_then, v_then, wander_share = sd.y_ref, 0.0, 1.0
     j = min(sd.tick, noise.shape[0] - 1)
     sd.wander_raw, sd.wander = smooth_wander(sd.wander_raw, sd.wander, pd.wander_a, pd.wander_b, noise[j, 0])
     sd.noise_held = ou_step(sd.noise_held, pd.noise_a, pd.noise_b, noise[j, 1])
+    sd.y_ref = lane_center(sd.lane, pr.lane_width_m, pr.side) + pd.offset_m
     tolerance = pd.tolerance_m * (1.0 - sd.cocontraction)
     if sd.mode == Maneuver.KEEP:
-        center = lane_center(sd.lane, pr.lane_width_m, pr.side)
         tolerance = boundary_tolerance(
-            tolerance, y_seen, ydot_seen, center, 0.5 * pr.lane_width_m, pd.boundary_tlc_s
+            tolerance, y_seen, ydot_seen, sd.y_ref - pd.offset_m, 0.5 * pr.lane_width_m, pd.boundary_tlc_s
         )
-    y_aim = y_then + wander_share * sd.wander
-    e_prev = satisficed(y_aim + v_then * pd.preview_s - (y_seen + ydot_seen * pd.preview_s), tolerance)
-    sd.fb_int = integrate_error(
-        sd.fb_int, satisficed(y_aim - y_seen, tolerance), pd.integral_s, pd.dt_s, pd.integral_bound_m
-    )
-    sd.theta_cmd = pd.ff_gain * feedforward_angle(accel_ahead, pd) + compensatory_angle(e_prev, sd.fb_int, pd)
+    sd.cap_first, sd.speed_cap = ease(sd.cap_first, sd.speed_cap, pd.lc_speed_mps, pd.ease_factor)
+    y_now = y_seen + ydot_seen * pd.lead_s  # where the car is now, as the driver predicts it
+    room = max(0.0, 0.5 * (pr.lane_width_m - p.scenario.vehicle_width_m))  # wheels inside the lane
+    y_aim = lane_center(sd.lane, pr.lane_width_m, pr.side) + min(max(pd.offset_m + sd.wander, -room), room)
+    v_want = wanted_speed(y_aim, y_now, pd.preview_s, sd.speed_cap)
+    e_prev = satisficed(pd.preview_s * (v_want - ydot_seen), tolerance)
+    sd.fb_int = integrate_error(sd.fb_int, e_prev, pd.integral_s, pd.dt_s, pd.integral_bound_m)
+    sd.theta_cmd = compensatory_angle(e_prev, sd.fb_int, pd)
     sd.tick += 1
 
 

@@ -44,7 +44,7 @@ from coopsteer.study.table import paper_scenario_a, table2
 
 #: The parameters searched when none are named: lane-change briskness, motor noise, lane wander
 #: and the simulator's share of aligning torque (``docs/calibration.md``).
-CALIBRATED = ("driver.lc_duration_s", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")
+CALIBRATED = ("driver.lc_speed_mps", "driver.motor_noise_nm", "driver.wander_m", "vehicle.feel_factor")
 #: Half-width of an SD ratio's tolerance on the log scale: ln 1.6 ~ 0.47, ln 0.6 ~ -0.51.
 SD_LOG_TOLERANCE = 0.5
 CLAIM_WEIGHT = 4.0

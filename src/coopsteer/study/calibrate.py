@@ -39,7 +39,6 @@ from coopsteer.results import read_manifest, same_study, write_json_atomic
 from coopsteer.study.claims import CLAIMS, TIMING_TOLERANCE_S, evaluate_claims, five_person_draws, wide
 from coopsteer.study.conduct import StudyPlan, run_study
 from coopsteer.study.lane_changes import lane_change_table
-from coopsteer.study.report import score_logs
 from coopsteer.study.table import paper_scenario_a, table2
 
 #: The parameters searched when none are named: lane-change briskness, motor noise, lane wander
@@ -164,8 +163,9 @@ def evaluate(settings: Settings, n: int, seed: int, folder: Path, workers: int =
 
     ``folder`` keeps ``manifest.json``, ``metrics.csv``, ``lane_changes.csv`` and ``claims.csv``.
     """
-    run_study(folder, StudyPlan(settings, ("A",), n, seed), progress=False, workers=workers)
-    per_trial = score_logs(folder)[0]
+    # every log is kept until scored: the status sequences and switch times come from all of them
+    run_study(folder, StudyPlan(settings, ("A",), n, seed), progress=False, workers=workers, logs="all")
+    per_trial = pd.read_parquet(folder / "metrics.parquet")
     per_trial.to_csv(folder / "metrics.csv", index=False)
     events = lane_change_table(folder, per_trial[per_trial["condition"] != "none"])
     events.to_csv(folder / "lane_changes.csv", index=False)

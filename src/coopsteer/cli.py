@@ -513,6 +513,29 @@ def claims(folder: Annotated[Path, typer.Argument(help="a study folder (coopstee
 
 @app.command()
 @reports_errors
+def validate(
+    folder: Annotated[Path, typer.Argument(help="a study folder that ran the scenario")],
+    reference: Annotated[
+        Path, typer.Option(help="CSV of measured values: scenario, condition, metric, mean, sd")
+    ],
+    scenario: Annotated[str, typer.Option(help="the scenario to score (the held-out one)")] = "B",
+):
+    """Score a study's Table 2 cells (means and SDs) on a held-out scenario against measured values."""
+    from coopsteer.study.validate import validate as score
+
+    table, summary = score(folder, reference, scenario)
+    typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    typer.echo(
+        f"means within one reference SD: {summary['means_within_1sd']} of {summary['cells']}; "
+        f"SD ratios within 0.6-1.6: {summary['sd_ratios_in_range']} of {summary['cells']}"
+    )
+    typer.echo(f"gain-tuned status sequence I-II-(IV/III)-I: {summary['status_sequence']}")
+    typer.echo(f"target switch relative to the marker crossing: {summary['switch_timing']}")
+    typer.echo(f"-> {(folder / f'validation_{scenario}.csv').resolve()}")
+
+
+@app.command()
+@reports_errors
 def population(
     out: Annotated[Path, typer.Option(help="folder for participants.csv, manifest.json and figures")],
     participants: Annotated[int, typer.Option(help="participants to draw")] = 5,

@@ -87,3 +87,23 @@ def test_a_log_the_metrics_would_refuse_gets_their_message():
     log["theta"][7] = np.nan  # a blown-up trial
     with pytest.raises(MetricsError, match="theta"):
         trial_row(_jobs()[0], TrialResult(log, {"completed": False, "collisions": 0}))
+
+
+def test_a_second_local_cluster_in_one_process_starts_too(tmp_path):
+    """Leaving the runner's dask settings must not drop distributed's defaults (a calibration
+    starts one cluster per candidate); checked in a fresh process, where distributed is not
+    imported before the first cluster."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "two.py"
+    script.write_text(
+        "from coopsteer.study.runner import _client\n"
+        "if __name__ == '__main__':\n"
+        "    for i in range(2):\n"
+        "        with _client(1, None) as c:\n"
+        "            assert c.submit(abs, -i).result() == i\n"
+        "    print('both started')\n"
+    )
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=240)
+    assert "both started" in done.stdout, done.stderr[-2000:]

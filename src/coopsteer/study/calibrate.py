@@ -36,7 +36,7 @@ from coopsteer import __version__
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS
 from coopsteer.config import ConfigError, Settings, check_seed
 from coopsteer.results import read_manifest, same_study, write_json_atomic
-from coopsteer.study.claims import CLAIMS, TIMING_TOLERANCE_S, evaluate_claims, five_person_draws, wide
+from coopsteer.study.claims import CLAIMS, TIMING_TOLERANCE_S, evaluate_claims, wide
 from coopsteer.study.conduct import StudyPlan, run_study
 from coopsteer.study.lane_changes import lane_change_table
 from coopsteer.study.table import paper_scenario_a, table2
@@ -116,23 +116,20 @@ def search_space(settings: Settings, names: list[str], span: float) -> dict[str,
 
 def five_person_spread(per_trial: pd.DataFrame, seed: int) -> pd.DataFrame:
     """Per cell, the 5th-95th percentiles of the mean and SD of five-person draws of the study."""
+    from coopsteer.study.validate import five_person_ranges
+
     rows = []
     for metric in PAPER_METRICS:
-        x = wide(per_trial, metric)
-        draws = five_person_draws(x.shape[0], seed)
-        means = np.array([x[d].mean(axis=0) for d in draws])
-        sds = np.array([x[d].std(axis=0, ddof=1) for d in draws])
+        mean_range, sd_range = five_person_ranges(wide(per_trial, metric), seed)
         for j, cond in enumerate(("none", "gain_tuned", "tlc")):
-            m5, m95 = np.percentile(means[:, j], [5, 95])
-            s5, s95 = np.percentile(sds[:, j], [5, 95])
             rows.append(
                 {
                     "metric": metric,
                     "condition": cond,
-                    "mean_p5": m5,
-                    "mean_p95": m95,
-                    "sd_p5": s5,
-                    "sd_p95": s95,
+                    "mean_p5": mean_range[0, j],
+                    "mean_p95": mean_range[1, j],
+                    "sd_p5": sd_range[0, j],
+                    "sd_p95": sd_range[1, j],
                 }
             )
     return pd.DataFrame(rows)

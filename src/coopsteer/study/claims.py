@@ -254,8 +254,8 @@ def _rule(claim: Claim) -> str:
     return f"value = share of five-person draws >= {MAJORITY:.0%}"
 
 
-def study_trials(folder: Path) -> tuple[pd.DataFrame, dict]:
-    """The Scenario A rows of a study folder's per-trial metrics, and its manifest."""
+def study_trials(folder: Path, scenario: str = "A") -> tuple[pd.DataFrame, dict]:
+    """The rows of ``scenario`` in a study folder's per-trial metrics, and its manifest."""
     from coopsteer.study.conduct import read_manifest
     from coopsteer.study.report import score_logs
 
@@ -264,11 +264,9 @@ def study_trials(folder: Path) -> tuple[pd.DataFrame, dict]:
     manifest = read_manifest(folder) or {}
     path = folder / "metrics.csv"
     per_trial = pd.read_csv(path) if path.is_file() else score_logs(folder)[0]
-    per_trial = per_trial[per_trial["scenario"] == "A"]
+    per_trial = per_trial[per_trial["scenario"].astype(str) == scenario]
     if per_trial.empty:
-        raise UserError(
-            f"{folder} holds no Scenario A trials; the claims are the paper's Scenario A findings"
-        )
+        raise UserError(f"{folder} holds no Scenario {scenario} trials; run the study with that scenario")
     return per_trial, manifest
 
 

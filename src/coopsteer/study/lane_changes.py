@@ -28,6 +28,7 @@ from coopsteer.analysis._validate import lane_geometry
 from coopsteer.analysis.metrics import target_lane
 from coopsteer.codes import Status
 from coopsteer.config import road_of
+from coopsteer.errors import UserError
 from coopsteer.sim.log import read_parquet
 
 #: Status runs shorter than this are dropped from a sequence (a one-sample flicker is not a state) [s].
@@ -121,6 +122,11 @@ def lane_change_table(
         if frames is not None and key in frames:
             frame, trial_road = frames[key], road or {}
         else:
+            if not isinstance(trial.log, str) or not trial.log:
+                raise UserError(
+                    f"{folder}: trial {'-'.join(map(str, key))} kept no log, and the lane-change findings "
+                    "are read from the logs; run the study with --logs all"
+                )
             frame, meta = read_parquet(folder / trial.log)
             trial_road = meta.get("settings", {}).get("road", {})
         keys = dict(zip(("scenario", "participant", "condition"), key, strict=True))

@@ -232,6 +232,8 @@ def _client(n_workers: int, scheduler: str | None):
     removed on leaving, never ``/tmp/dask-scratch-space``.
     """
     import dask
+    import distributed  # noqa: F401 - its defaults must be in dask's config before the set below,
+    # or leaving the set removes the whole "distributed" tree and the next cluster cannot start
 
     with tempfile.TemporaryDirectory(prefix="coopsteer-dask-") as scratch:
         with dask.config.set({"temporary-directory": scratch, **QUIET_DASK}):

@@ -27,7 +27,9 @@ class Status(IntEnum):
 class Condition(IntEnum):
     """The built-in assist conditions; ``key`` is the name used in settings and on the command line.
 
-    ``USER`` is an assist of the user's own (``--condition my_assist.py:my_assist``).
+    ``USER`` is an assist of the user's own (``--condition my_assist.py:my_assist``). ``EXTERNAL``
+    applies a torque (or gain and target) written into its state from outside, by the Gymnasium
+    environment; ``POLICY`` is a learned policy (``--condition policy:path/to/policy.npz``).
     """
 
     NONE = 0
@@ -37,6 +39,8 @@ class Condition(IntEnum):
     LOHA_TLC = 4
     BANDWIDTH = 5
     OVERRIDE = 6
+    EXTERNAL = 8
+    POLICY = 9
     USER = 99
 
     @property
@@ -51,7 +55,9 @@ class Condition(IntEnum):
 
     @classmethod
     def from_key(cls, key: str) -> Condition:
-        """The condition called ``key`` (``"none"``, ``"gain_tuned"``, ``"tlc"``)."""
+        """The condition called ``key`` (``"none"``, ``"gain_tuned"``, ``"tlc"``, ``"policy:x.npz"``)."""
+        if is_policy(key):
+            return cls.POLICY
         try:
             return cls[key.upper()]
         except KeyError:
@@ -68,13 +74,52 @@ _CONDITION_LABELS = {
     Condition.LOHA_TLC: "LoHA-TLC",
     Condition.BANDWIDTH: "Bandwidth",
     Condition.OVERRIDE: "Override",
+    Condition.EXTERNAL: "External command",
+    Condition.POLICY: "Learned policy",
     Condition.USER: "User assist",
 }
 
 #: The paper's three conditions by their settings names, in the paper's order.
 CONDITIONS: tuple[str, ...] = ("none", "gain_tuned", "tlc")
 #: Every built-in assist condition, the paper's first.
-BUILTIN_CONDITIONS: tuple[str, ...] = tuple(c.key for c in Condition if c != Condition.USER)
+BUILTIN_CONDITIONS: tuple[str, ...] = tuple(
+    c.key for c in Condition if c not in (Condition.USER, Condition.POLICY)
+)
+#: The prefix of a learned policy's condition, ``policy:path/to/policy.npz``.
+POLICY_PREFIX = "policy:"
+
+
+def is_policy(key: str) -> bool:
+    """Return whether ``key`` names a learned policy, ``policy:path/to/policy.npz``.
+
+    Parameters
+    ----------
+    key : str
+        A condition as given.
+
+    Returns
+    -------
+    bool
+        True for the ``policy:`` prefix followed by a path ending in ``.npz`` (not checked to exist).
+    """
+    return key.startswith(POLICY_PREFIX) and key.endswith(".npz")
+
+
+def is_user_assist(key: str) -> bool:
+    """Return whether ``key`` names a user's assist, ``path/to/file.py:function``.
+
+    Parameters
+    ----------
+    key : str
+        A condition as given.
+
+    Returns
+    -------
+    bool
+        True for a ``.py`` path with a function name (not checked to exist).
+    """
+    path, _, name = key.rpartition(":")
+    return path.endswith(".py") and bool(name) and not is_policy(key)
 
 
 def is_condition(key: str) -> bool:
@@ -88,10 +133,10 @@ def is_condition(key: str) -> bool:
     Returns
     -------
     bool
-        True for a built-in or a ``.py`` path with a function name (not checked to exist).
+        True for a built-in, a ``.py`` path with a function name or ``policy:path.npz`` (not
+        checked to exist).
     """
-    path, _, name = key.rpartition(":")
-    return key in BUILTIN_CONDITIONS or (path.endswith(".py") and bool(name))
+    return key in BUILTIN_CONDITIONS or is_user_assist(key) or is_policy(key)
 
 
 def condition_error(key: str, option: str = "--condition") -> str:
@@ -111,7 +156,7 @@ def condition_error(key: str, option: str = "--condition") -> str:
     """
     return (
         f"{option} {key!r} is not a condition; use one of {', '.join(BUILTIN_CONDITIONS)} "
-        "or path/to/assist.py:function"
+        "or path/to/assist.py:function or policy:path/to/policy.npz"
     )
 
 
@@ -126,8 +171,10 @@ def condition_label(key: str) -> str:
     Returns
     -------
     str
-        The label (``"Gain-tuned"``; ``"name"`` for a user assist).
+        The label (``"Gain-tuned"``; ``"name"`` for a user assist, ``"policy name"`` for a policy).
     """
+    if is_policy(key):
+        return "policy " + key.removeprefix(POLICY_PREFIX).rsplit("/", 1)[-1].removesuffix(".npz")
     try:
         return Condition.from_key(key).label
     except ValueError:

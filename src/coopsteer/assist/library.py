@@ -10,7 +10,7 @@ authority)``. Choosing an assist changes which update :func:`decide_assist` runs
 from __future__ import annotations
 
 from coopsteer._jit import jit
-from coopsteer.assist import bandwidth, fdca, gain_tuned, loha_tlc, override, tlc
+from coopsteer.assist import bandwidth, external, fdca, gain_tuned, loha_tlc, override, policy, tlc
 from coopsteer.codes import Condition
 
 #: The built-in designs by condition (``none`` has no records and no update).
@@ -21,6 +21,8 @@ DESIGNS = {
     Condition.LOHA_TLC: loha_tlc,
     Condition.BANDWIDTH: bandwidth,
     Condition.OVERRIDE: override,
+    Condition.EXTERNAL: external,
+    Condition.POLICY: policy,
 }
 
 
@@ -44,4 +46,8 @@ def decide_assist(m, p, s):
         return bandwidth.update(m, p.bandwidth, s.bandwidth)
     if c == Condition.OVERRIDE:
         return override.update(m, p.override, s.override)
+    if c == Condition.EXTERNAL:
+        return external.update(m, p.external, s.external)
+    if c == Condition.POLICY:
+        return policy.update(m, p.policy, s.policy)
     return 0.0, 0.0, m.lane, 0.0

@@ -20,7 +20,7 @@ import numpy as np
 from coopsteer import __version__
 from coopsteer._jit import borrowed, jit, rebound
 from coopsteer.assist.tlc import approaching_marker
-from coopsteer.codes import BUILTIN_CONDITIONS, Condition, HandSource
+from coopsteer.codes import BUILTIN_CONDITIONS, Condition, HandSource, is_user_assist
 from coopsteer.config import Settings, check_seed
 from coopsteer.driver.population import Participant
 from coopsteer.estimation.cooperative import window_rings
@@ -220,7 +220,7 @@ class Trial:
     @cached_property
     def user(self):
         """The user assist of the condition (:class:`~coopsteer.assist.user.UserAssist`), or None."""
-        if self.condition in BUILTIN_CONDITIONS:
+        if not is_user_assist(self.condition):
             return None
         from coopsteer.assist.user import load_user_assist
 

@@ -11,9 +11,11 @@ equally often, balancing first-order carry-over effects.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from coopsteer.codes import is_policy
 from coopsteer.config import CONDITIONS
 
 
@@ -55,9 +57,12 @@ def condition_order(
 def log_name(scenario: str, participant: str, condition: str) -> str:
     """File name of one trial's log inside a study folder's ``logs/``.
 
-    A user assist ``path/to/file.py:name`` is named ``user_name`` (its function's name).
+    A user assist ``path/to/file.py:name`` is named ``user_name`` (its function's name), a learned
+    policy ``policy:path/to/name.npz`` ``policy_name``.
     """
-    if ":" in condition:
+    if is_policy(condition):
+        condition = "policy_" + Path(condition).stem
+    elif ":" in condition:
         condition = "user_" + condition.rsplit(":", 1)[-1]
     return f"{scenario}-{participant}-{condition}.parquet"
 

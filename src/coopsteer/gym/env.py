@@ -76,16 +76,28 @@ class Slots:
         self.rings[i] = ctx.rings
         for name in self.length:
             self._fit(name, getattr(ctx, name))
+        self._arrays = self.arrays()
+
+    def arrays(self) -> tuple:
+        """The stacks in the order :func:`loop.run_periods` takes them, up to the actions."""
+        st, pa, tr = records(self.states, self.params, self.padded["traffic"])
+        d, n = self.padded, self.length
+        return (
+            st,
+            pa,
+            tr,
+            n["traffic"],
+            self.rings,
+            d["delay"],
+            n["delay"],
+            d["noise"],
+            d["sensor"],
+            n["sensor"],
+        )
 
     def run(self, actions: np.ndarray, n_steps: int, obs, terms, ends) -> int:
         """One decision period of every running slot (:func:`loop.run_periods`); the steps run."""
-        st, pa = records(self.states, self.params)
-        tr = records(self.padded["traffic"])[0]
-        d, lengths = self.padded, self.length
-        return loop.run_periods(
-            st, pa, tr, lengths["traffic"], self.rings, d["delay"], lengths["delay"], d["noise"], d["sensor"],
-            lengths["sensor"], actions, n_steps, obs, terms, ends,
-        )  # fmt: skip
+        return loop.run_periods(*self._arrays, actions, n_steps, obs, terms, ends)
 
 
 class Episodes:

@@ -51,6 +51,7 @@ class SharedSteeringVectorEnv(VectorEnv):
         self._ends, self._actions = np.full(n, loop.RUNNING, np.int64), np.zeros((n, 2))
         self._rngs = [seeding.np_random()[0] for _ in range(n)]
         self._started = False
+        self._every = np.ones(n, bool)  # the info mask: every environment has every key
         self.plant_steps = 0
 
     def reset(self, *, seed=None, options=None):
@@ -87,7 +88,7 @@ class SharedSteeringVectorEnv(VectorEnv):
         rewards = np.where(ended, 0.0, self.episodes.reward(self._terms, self._ends, remaining))
         self._ends[ended] = loop.RUNNING
         ends = self._ends
-        terminated = np.isin(ends, (loop.SCENARIO_END, loop.COLLISION, loop.DEPARTURE))
+        terminated = (ends >= loop.SCENARIO_END) & (ends <= loop.DEPARTURE)
         return self._obs.astype(np.float32), rewards, terminated, ends == loop.TIME_LIMIT, self._infos()
 
     def _infos(self) -> dict:
@@ -97,5 +98,5 @@ class SharedSteeringVectorEnv(VectorEnv):
         infos = {f"reward_{t}": -WEIGHT[j] * self._terms[:, j] for j, t in enumerate(loop.TERMS)}
         infos["end"] = self._ends.copy()
         infos["fault"] = self.slots.states["assist"]["external"]["nan"].astype(bool)
-        infos.update({f"_{k}": np.ones(self.num_envs, bool) for k in list(infos)})
+        infos.update({f"_{k}": self._every for k in list(infos)})
         return infos

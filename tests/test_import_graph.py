@@ -27,6 +27,7 @@ LAYERS = {
     "study": 4,
     "realtime": 4,
     "logs": 4,
+    "gym": 4,
     "cli": 5,
     "__main__": 5,
 }

@@ -20,7 +20,7 @@ from coopsteer.errors import UserError
 from coopsteer.gym import loop
 from coopsteer.scenario.traffic import BUNDLED, Scenario, Vehicle, load_scenario
 from coopsteer.sim.params import PARAMS_DTYPE, STATE_DTYPE
-from coopsteer.sim.run import Trial, records
+from coopsteer.sim.run import Context, Trial, records
 
 #: The reward's weights (docs/gym.md); the reward of a period is minus the weighted sum of its parts.
 WEIGHTS = {"lane": 1.0, "conflict": 0.5, "intent": 0.5, "torque_rate": 0.1, "jerk": 0.1}
@@ -55,6 +55,8 @@ class Slots:
         self.rings = None
         self.padded: dict[str, np.ndarray] = {}
         self.length = {k: np.zeros(n, np.int64) for k in ("traffic", "delay", "noise", "sensor")}
+        self.obs, self.terms = np.zeros((n, N_OBS)), np.zeros((n, len(loop.TERMS)))
+        self.ends, self.actions = np.full(n, loop.RUNNING, np.int64), np.zeros((n, 2))
 
     def _fit(self, name: str, arr: np.ndarray) -> None:
         """Put ``arr`` into its stack, growing the stack when it is the longest yet."""
@@ -67,9 +69,8 @@ class Slots:
         have[self.index, : arr.shape[0]] = arr
         self.length[name][self.index] = arr.shape[0]
 
-    def load(self, i: int, trial: Trial) -> None:
-        """Slot ``i`` takes a fresh context of ``trial``, completed at t = 0."""
-        ctx = trial.context(trial.params.copy()).begin()
+    def load(self, i: int, ctx: Context) -> None:
+        """Slot ``i`` takes the context ``ctx`` (completed at t = 0: :meth:`Context.begin`)."""
         self.states[i], self.params[i], self.index = ctx.state[0], ctx.params[0], i
         if self.rings is None:
             self.rings = np.zeros((self.n, *ctx.rings.shape))
@@ -95,15 +96,29 @@ class Slots:
             n["sensor"],
         )
 
-    def run(self, actions: np.ndarray, n_steps: int, obs, terms, ends) -> int:
-        """One decision period of every running slot (:func:`loop.run_periods`); the steps run."""
-        return loop.run_periods(*self._arrays, actions, n_steps, obs, terms, ends)
+    def run(self, n_steps: int) -> int:
+        """One decision period of every running slot under ``actions`` (:func:`loop.run_periods`).
+
+        Writes ``obs``, ``terms`` and ``ends``; returns the plant steps run.
+        """
+        return loop.run_periods(*self._arrays, self.actions, n_steps, self.obs, self.terms, self.ends)
+
+    def observe(self) -> None:
+        """``obs`` of every slot as it stands (after a reset)."""
+        loop.observe_all(records(self.states)[0], self.obs)
 
 
 class Episodes:
     """What every environment shares: settings, the scenario kind, the action mode, the clock."""
 
-    def __init__(self, scenario, action_mode, decision_period_s, max_episode_s, settings):
+    def __init__(
+        self,
+        scenario="overtakes",
+        action_mode="torque",
+        decision_period_s=0.01,
+        max_episode_s=None,
+        settings=None,
+    ):
         if action_mode not in MODES:
             raise UserError(f"action_mode {action_mode!r}; use one of {', '.join(MODES)}")
         if scenario not in DRAWN + BUNDLED and not str(scenario).endswith(".toml"):
@@ -124,14 +139,20 @@ class Episodes:
     def load(self, slots: Slots, i: int, rng: np.random.Generator) -> Trial:
         """Slot ``i`` starts a new episode drawn with ``rng``, in this action mode."""
         trial = self.trial(rng)
-        slots.load(i, trial)
-        slots.params[i]["assist"]["external"]["mode"] = self.mode
+        params = trial.params.copy()
+        params[0]["assist"]["external"]["mode"] = self.mode
+        slots.load(i, trial.context(params).begin())
         return trial
 
     def reward(self, terms: np.ndarray, ends: np.ndarray, remaining: np.ndarray) -> np.ndarray:
         """Minus the weighted parts; a crash also costs the worst reward of every remaining period."""
         crash = (ends == loop.COLLISION) | (ends == loop.DEPARTURE)
-        return -(terms @ WEIGHT) - np.where(crash, WEIGHT.sum() * remaining, 0.0)
+        return -(terms * WEIGHT).sum(axis=1) - np.where(crash, WEIGHT.sum() * remaining, 0.0)
+
+    def remaining(self, slots: Slots) -> np.ndarray:
+        """The decision periods left to the time limit in each slot."""
+        left = slots.params["run"]["max_steps"] - slots.states["run"]["k"]
+        return np.maximum(0, left) / self.n_steps
 
     def spaces(self):
         """(observation space, action space) of one environment."""
@@ -144,6 +165,11 @@ class SharedSteeringEnv(gym.Env):
 
     Parameters
     ----------
+    render_mode : str, optional
+        ``"rgb_array"``: :meth:`render` returns the driver's-eye view.
+    **options
+        ``scenario``, ``action_mode``, ``decision_period_s``, ``max_episode_s``, ``settings``:
+
     scenario : str
         ``"overtakes"`` (Scenario A-style, drawn), ``"lane_change"`` (one overtaking, drawn), or a
         bundled (``"A"``, ``"B"``) or ``.toml`` scenario, the same every episode.
@@ -155,52 +181,45 @@ class SharedSteeringEnv(gym.Env):
         Truncation time [s]; the scenario's ``max_duration_s`` by default.
     settings : Settings, optional
         Model settings (the default ones if not given); the assist condition is replaced.
-    render_mode : str, optional
-        ``"rgb_array"``: :meth:`render` returns the driver's-eye view.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
-    def __init__(self, scenario="overtakes", action_mode="torque", decision_period_s=0.01, max_episode_s=None,
-                 settings=None, render_mode=None):  # fmt: skip
-        self.episodes = Episodes(scenario, action_mode, decision_period_s, max_episode_s, settings)
+    def __init__(self, render_mode=None, **options):
+        self.episodes = Episodes(**options)
         self.observation_space, self.action_space = self.episodes.spaces()
         self.render_mode = render_mode
         self.slots = Slots(1)
-        self._obs, self._terms = np.zeros((1, N_OBS)), np.zeros((1, len(loop.TERMS)))
-        self._ends, self._action = np.full(1, loop.RUNNING, np.int64), np.zeros((1, 2))
         self._view = self.trial = None
 
     def reset(self, *, seed=None, options=None):
         """Draw a participant and a scenario (from ``seed``, else the environment's generator)."""
         super().reset(seed=seed)
         self.trial = self.episodes.load(self.slots, 0, self.np_random)
-        self._ends[0] = loop.RUNNING
-        loop.observe_all(records(self.slots.states)[0], self._obs)
-        return self._obs[0].astype(np.float32), self._info()
+        self.slots.ends[0] = loop.RUNNING
+        self.slots.terms[:] = 0.0
+        self.slots.observe()
+        return self.slots.obs[0].astype(np.float32), self._info()
 
     def step(self, action):
         """One decision period under ``action`` (clipped to the space; NaN: zero torque, a fault)."""
         if self.trial is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a = np.asarray(action, dtype=float).reshape(-1)
-        self._action[0, : a.size] = a[:2]
-        self.slots.run(self._action, self.episodes.n_steps, self._obs, self._terms, self._ends)
-        end = int(self._ends[0])
-        s, p = self.slots.states[0], self.slots.params[0]
-        remaining = np.array(
-            [max(0, int(p["run"]["max_steps"]) - int(s["run"]["k"])) / self.episodes.n_steps]
-        )
-        reward = float(self.episodes.reward(self._terms, self._ends, remaining)[0])
+        slots = self.slots
+        slots.actions[0, : a.size] = a[:2]
+        slots.run(self.episodes.n_steps)
+        end = int(slots.ends[0])
+        reward = float(self.episodes.reward(slots.terms, slots.ends, self.episodes.remaining(slots))[0])
         terminated = end in (loop.SCENARIO_END, loop.COLLISION, loop.DEPARTURE)
-        return self._obs[0].astype(np.float32), reward, terminated, end == loop.TIME_LIMIT, self._info()
+        return slots.obs[0].astype(np.float32), reward, terminated, end == loop.TIME_LIMIT, self._info()
 
     def _info(self) -> dict:
         """The reward's weighted parts, the end reason, a fault flag and who drives what."""
         s = self.slots.states[0]
-        info = {f"reward_{t}": -WEIGHTS[t] * float(self._terms[0, j]) for j, t in enumerate(loop.TERMS)}
+        info = {f"reward_{t}": -WEIGHTS[t] * float(self.slots.terms[0, j]) for j, t in enumerate(loop.TERMS)}
         info.update(
-            end=("running", "scenario_end", "collision", "departure", "time_limit")[int(self._ends[0])],
+            end=("running", "scenario_end", "collision", "departure", "time_limit")[int(self.slots.ends[0])],
             fault=bool(s["assist"]["external"]["nan"]),
             t=float(s["run"]["t"]),
             driver_lane=int(s["driver"]["lane"]),
@@ -218,8 +237,11 @@ class SharedSteeringEnv(gym.Env):
             from coopsteer.realtime.view import View
 
             self._view = View(ViewConfig(width=640, height=360), window=False)
-        self._view.draw_scene(self.slots.states[0], self.slots.params[0], self.trial.scenario.traffic_array(
-            self.trial.settings.road.n_lanes))  # fmt: skip
+        self._view.draw_scene(
+            self.slots.states[0],
+            self.slots.params[0],
+            self.trial.scenario.traffic_array(self.trial.settings.road.n_lanes),
+        )
         return self._view.to_array()
 
     def close(self):

@@ -14,10 +14,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from coopsteer.assist.external import N_OBS
 from coopsteer.gym import loop
-from coopsteer.gym.env import Episodes, Slots
-from coopsteer.sim.run import records
+from coopsteer.gym.env import WEIGHT, Episodes, Slots
 
 JUST_RESET = -1
 
@@ -29,29 +27,26 @@ class SharedSteeringVectorEnv(VectorEnv):
     ----------
     num_envs : int
         Number of environments.
-    scenario, action_mode, decision_period_s, max_episode_s, settings
-        As for :class:`coopsteer.gym.env.SharedSteeringEnv`.
     render_mode : str, optional
         Not supported (None); render one :class:`~coopsteer.gym.env.SharedSteeringEnv` instead.
+    **options
+        ``scenario``, ``action_mode``, ``decision_period_s``, ``max_episode_s``, ``settings``, as for
+        :class:`coopsteer.gym.env.SharedSteeringEnv`.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs=8, scenario="overtakes", action_mode="torque", decision_period_s=0.01,
-                 max_episode_s=None, settings=None, render_mode=None):  # fmt: skip
+    def __init__(self, num_envs=8, render_mode=None, **options):
         self.num_envs = int(num_envs)
-        self.episodes = Episodes(scenario, action_mode, decision_period_s, max_episode_s, settings)
+        self.episodes = Episodes(**options)
         self.single_observation_space, self.single_action_space = self.episodes.spaces()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.render_mode = render_mode
         self.slots = Slots(self.num_envs)
-        n = self.num_envs
-        self._obs, self._terms = np.zeros((n, N_OBS)), np.zeros((n, len(loop.TERMS)))
-        self._ends, self._actions = np.full(n, loop.RUNNING, np.int64), np.zeros((n, 2))
-        self._rngs = [seeding.np_random()[0] for _ in range(n)]
+        self._rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
         self._started = False
-        self._every = np.ones(n, bool)  # the info mask: every environment has every key
+        self._every = np.ones(self.num_envs, bool)  # the info mask: every environment has every key
         self.plant_steps = 0
 
     def reset(self, *, seed=None, options=None):
@@ -61,42 +56,38 @@ class SharedSteeringVectorEnv(VectorEnv):
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         for i in range(self.num_envs):
             self.episodes.load(self.slots, i, self._rngs[i])
-        self._ends[:] = loop.RUNNING
-        self._terms[:] = 0.0
+        slots = self.slots
+        slots.ends[:], slots.terms[:] = loop.RUNNING, 0.0
         self._started = True
-        loop.observe_all(records(self.slots.states)[0], self._obs)
-        return self._obs.astype(np.float32), self._infos()
+        slots.observe()
+        return slots.obs.astype(np.float32), self._infos()
 
     def step(self, actions):
         """One decision period of every environment (actions clipped; NaN: zero torque, a fault)."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
-        self._actions[:, : a.shape[1]] = a[:, :2]
-        ended = self._ends != loop.RUNNING
+        slots = self.slots
+        slots.actions[:, : a.shape[1]] = a[:, :2]
+        ended = slots.ends != loop.RUNNING
         for i in np.flatnonzero(ended):
-            self.episodes.load(self.slots, i, self._rngs[i])
-        self._ends[ended] = JUST_RESET
-        self.plant_steps += self.slots.run(
-            self._actions, self.episodes.n_steps, self._obs, self._terms, self._ends
-        )
+            self.episodes.load(slots, i, self._rngs[i])
+        slots.ends[ended] = JUST_RESET
+        self.plant_steps += slots.run(self.episodes.n_steps)
         if ended.any():
-            loop.observe_all(records(self.slots.states)[0], self._obs)
-            self._terms[ended] = 0.0
-        run = self.slots.params["run"]
-        remaining = np.maximum(0, run["max_steps"] - self.slots.states["run"]["k"]) / self.episodes.n_steps
-        rewards = np.where(ended, 0.0, self.episodes.reward(self._terms, self._ends, remaining))
-        self._ends[ended] = loop.RUNNING
-        ends = self._ends
+            slots.observe()
+            slots.terms[ended] = 0.0
+        rewards = self.episodes.reward(slots.terms, slots.ends, self.episodes.remaining(slots))
+        rewards[ended] = 0.0
+        slots.ends[ended] = loop.RUNNING
+        ends = slots.ends
         terminated = (ends >= loop.SCENARIO_END) & (ends <= loop.DEPARTURE)
-        return self._obs.astype(np.float32), rewards, terminated, ends == loop.TIME_LIMIT, self._infos()
+        return slots.obs.astype(np.float32), rewards, terminated, ends == loop.TIME_LIMIT, self._infos()
 
     def _infos(self) -> dict:
         """The reward's weighted parts and the end code per environment, each with its mask."""
-        from coopsteer.gym.env import WEIGHT
-
-        infos = {f"reward_{t}": -WEIGHT[j] * self._terms[:, j] for j, t in enumerate(loop.TERMS)}
-        infos["end"] = self._ends.copy()
+        infos = {f"reward_{t}": -WEIGHT[j] * self.slots.terms[:, j] for j, t in enumerate(loop.TERMS)}
+        infos["end"] = self.slots.ends.copy()
         infos["fault"] = self.slots.states["assist"]["external"]["nan"].astype(bool)
         infos.update({f"_{k}": self._every for k in list(infos)})
         return infos

@@ -81,9 +81,27 @@ def drive(
         age_band=age_band, licence_years=licence_years, handedness=handedness, consent=consent
     )
     options = DriveOptions(
-        participant, scenario, device, out, config, rig, seed, condition, duration, headless, overlay,
-        fullscreen, resume, strict, max_torque, max_rate, wheel, can_interface, can_channel, info,
-    )  # fmt: skip
+        participant,
+        scenario,
+        device,
+        out,
+        config,
+        rig,
+        seed,
+        condition,
+        duration,
+        headless,
+        overlay,
+        fullscreen,
+        resume,
+        strict,
+        max_torque,
+        max_rate,
+        wheel,
+        can_interface,
+        can_channel,
+        info,
+    )
     _run_drive(build_plan(options), answers, live)
 
 

@@ -141,3 +141,19 @@ def test_the_policy_assist_drives_as_the_environment_under_the_same_policy(tmp_p
         assert mine["run"]["k"] == theirs["run"]["k"]
         assert abs(mine["assist"]["tau_das"] - theirs["assist"]["tau_das"]) < 1e-6
     assert abs(env.slots.states[0]["assist"]["tau_das"]) > 0.01  # the policy pushed
+
+
+def test_a_real_sb3_ppo_policy_exports_to_its_deterministic_action(tmp_path):
+    pytest.importorskip("stable_baselines3", reason="the optional extra coopsteer[rl] is not installed")
+    from stable_baselines3 import PPO
+
+    env = SharedSteeringEnv(scenario="lane_change")
+    model = PPO("MlpPolicy", env, n_steps=64, policy_kwargs={"net_arch": [8, 8]}, seed=0, device="cpu")
+    loaded = policy.load_policy(export_sb3(model, tmp_path / "ppo.npz"))
+    obs, _ = env.reset(seed=1)
+    for _ in range(20):
+        action, _ = model.predict(obs, deterministic=True)
+        np.testing.assert_allclose(
+            np.clip(policy.numpy_forward(loaded, obs.astype(float)), -1, 1), action, atol=1e-6
+        )
+        obs, *_ = env.step(np.array([0.8]))

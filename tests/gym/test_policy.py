@@ -113,14 +113,32 @@ def test_run_condition_policy_drives_a_trial_and_a_bad_file_is_one_line(tmp_path
         missing = runner.invoke(app, ["run", "--condition", "policy:nothing.npz", "--out", "x.parquet"])
         (tmp_path / "junk.npz").write_text("not a zip")
         junk = runner.invoke(app, ["run", "--condition", "policy:junk.npz", "--out", "x.parquet"])
+        study = runner.invoke(app, ["study", "--conditions", "tlc,policy:nothing.npz", "--out", "st"])
+        drive = [
+            "drive",
+            "--device",
+            "virtual",
+            "--headless",
+            "--condition",
+            "policy:junk.npz",
+            "--out",
+            "dr",
+        ]
+        drive = runner.invoke(app, drive)
     finally:
         os.chdir(cwd)
     assert ok.exit_code == 0, ok.output
     assert (tmp_path / "pol.parquet").is_file() and "completed=True" in ok.output.replace("\n", "")
-    for bad, words in ((missing, "no such file"), (junk, "not a readable .npz")):
+    cases = (
+        (missing, "no such file"),
+        (junk, "not a readable .npz"),
+        (study, "no such file"),
+        (drive, "not a"),
+    )
+    for bad, words in cases:
         assert bad.exit_code == 2 and words in bad.output
         assert len(bad.output.strip().splitlines()) == 1
-    assert not (tmp_path / "x.parquet").exists()
+    assert not any((tmp_path / name).exists() for name in ("x.parquet", "st", "dr"))
 
 
 def test_the_policy_assist_drives_as_the_environment_under_the_same_policy(tmp_path):

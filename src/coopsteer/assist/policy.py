@@ -165,6 +165,18 @@ def load_policy(path) -> dict:
 
 
 @lru_cache(maxsize=16)
+def check_condition(key: str) -> None:
+    """Read and check the file of a ``policy:path.npz`` condition (PolicyError if unusable); others pass.
+
+    Parameters
+    ----------
+    key : str
+        A condition as given.
+    """
+    if is_policy(key):
+        load_policy(key.removeprefix(POLICY_PREFIX))
+
+
 def _load(path: str, _mtime: float) -> dict:
     try:
         with np.load(path, allow_pickle=False) as z:

@@ -90,6 +90,9 @@ def _check_options(o: DriveOptions) -> None:
         raise DeviceError(f"unknown device '{o.device}'; use --device with one of {', '.join(DEVICES)}")
     if not is_condition(o.condition):
         raise ConfigError(condition_error(o.condition))
+    from coopsteer.assist.policy import check_condition as check_policy
+
+    check_policy(o.condition)
     if o.duration_s is not None and not (math.isfinite(o.duration_s) and o.duration_s > 0):
         raise ConfigError(f"--duration {o.duration_s} is not a positive number of seconds")
     if not o.headless and not has_display():

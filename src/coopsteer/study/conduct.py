@@ -104,9 +104,12 @@ def check_conditions(conditions: tuple[str, ...]) -> None:
     """
     if not conditions:
         raise ConfigError("--conditions is empty; give one or more, e.g. none,gain_tuned,tlc")
+    from coopsteer.assist.policy import check_condition as check_policy
+
     for c in conditions:
         if not is_condition(c):
             raise ConfigError(condition_error(c, "--conditions:"))
+        check_policy(c)
     twice = sorted({c for c in conditions if conditions.count(c) > 1})
     if twice:
         raise ConfigError(f"--conditions gives {twice[0]} twice; give each condition once")

@@ -25,7 +25,7 @@ from numpydoc.validate import validate
 LAYOUT = {"GL02", "GL03", "GL08", "SS01", "SS02", "SS03", "SS04", "SS05", "SS06"}
 CALLABLE = {f"PR{i:02d}" for i in range(1, 11)} | {"RT01", "RT02", "RT03", "YD01"}
 
-PACKAGES = ("coopsteer", "coopsteer.analysis", "coopsteer.scenario")
+PACKAGES = ("coopsteer", "coopsteer.analysis", "coopsteer.scenario", "coopsteer.gym")
 MODULES = (
     "coopsteer.config",
     "coopsteer.results",
@@ -36,6 +36,7 @@ MODULES = (
     "coopsteer.sim.plot",
     "coopsteer.study.conduct",
     "coopsteer.study.sweep",
+    "coopsteer.gym.export",
 )
 #: Public functions of modules whose other names are helpers.
 FUNCTIONS = (
@@ -51,6 +52,9 @@ FUNCTIONS = (
     "coopsteer.study.table.comparison_a",
     "coopsteer.study.figures.bar_chart",
     "coopsteer.config.Frozen.with_values",
+    "coopsteer.assist.policy.save_policy",
+    "coopsteer.assist.policy.load_policy",
+    "coopsteer.assist.policy.numpy_forward",
 )
 
 

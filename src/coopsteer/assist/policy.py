@@ -100,7 +100,20 @@ def update(m, p, s):
 
 
 def numpy_forward(policy: dict, obs: np.ndarray) -> np.ndarray:
-    """The same forward pass in numpy, for a policy as :func:`load_policy` returns it (a check)."""
+    """Return the policy's output for ``obs`` by the same forward pass in numpy (a check of the compiled one).
+
+    Parameters
+    ----------
+    policy : dict
+        A policy as :func:`load_policy` returns it.
+    obs : ndarray
+        One observation (:data:`N_OBS` values).
+
+    Returns
+    -------
+    ndarray
+        The network's output, one value per action component (not clipped).
+    """
     x = np.clip((obs - policy["obs_mean"]) / policy["obs_std"], -policy["obs_clip"], policy["obs_clip"])
     act = {0: np.tanh, 1: lambda v: np.maximum(v, 0.0), 2: lambda v: v}[policy["activation"]]
     for i, (w, b) in enumerate(policy["layers"]):
@@ -157,7 +170,24 @@ def save_policy(
 
 
 def load_policy(path) -> dict:
-    """Read and check a policy file; PolicyError naming the file and what is wrong."""
+    """Read and check a policy file (the ``.npz`` format of ``docs/gym.md``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    dict
+        ``layers`` (a list of ``(W, b)``), ``activation`` and ``mode`` (codes), ``obs_mean``,
+        ``obs_std``, ``obs_clip`` and ``decision_period_s``.
+
+    Raises
+    ------
+    PolicyError
+        Naming the file and what is wrong with it (a missing file, a wrong key or shape).
+    """
     path = Path(path)
     if not path.is_file():
         raise PolicyError(f"policy {path}: no such file; give policy:path/to/policy.npz")

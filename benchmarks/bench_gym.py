@@ -17,15 +17,16 @@ import numpy as np
 from coopsteer.gym import SharedSteeringEnv, SharedSteeringVectorEnv
 
 
-def steps_per_second(env, actions, seconds: float) -> float:
-    """Plant steps per second of ``env.step(actions)`` over about ``seconds`` of wall time."""
+def steps_per_second(env, actions, seconds: float) -> tuple[float, float]:
+    """Plant steps per second of wall time and per second of this process's CPU time."""
     env.reset(seed=1)
     env.step(actions)  # compiled already; this is the first period
-    start_steps, t0 = env.plant_steps, time.perf_counter()
+    start_steps, t0, c0 = env.plant_steps, time.perf_counter(), time.process_time()
     while time.perf_counter() - t0 < seconds:
         for _ in range(50):
             env.step(actions)
-    return (env.plant_steps - start_steps) / (time.perf_counter() - t0)
+    steps = env.plant_steps - start_steps
+    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
 
 
 def single_steps_per_second(seconds: float) -> float:
@@ -51,7 +52,8 @@ def main() -> None:
     steps_per_second(env, actions, 0.5)  # warm up: compile, first episodes
     runs = [steps_per_second(env, actions, args.seconds) for _ in range(3)]
     print(f"load average {os.getloadavg()[0]:.2f}; vector env, {args.envs} envs, zero torque, 10 ms periods")
-    print("M plant steps/s, three runs: " + ", ".join(f"{r / 1e6:.2f}" for r in runs))
+    print("M plant steps/s of wall time, three runs: " + ", ".join(f"{w / 1e6:.2f}" for w, _ in runs))
+    print("M plant steps/s of CPU time, three runs: " + ", ".join(f"{c / 1e6:.2f}" for _, c in runs))
     print(f"single env: {single_steps_per_second(args.seconds) / 1e6:.2f} M plant steps/s")
 
 

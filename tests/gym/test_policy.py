@@ -110,6 +110,9 @@ def test_run_condition_policy_drives_a_trial_and_a_bad_file_is_one_line(tmp_path
     os.chdir(tmp_path)
     try:
         ok = runner.invoke(app, ["run", "--condition", f"policy:{path}", "--out", "pol.parquet"])
+        replay = runner.invoke(
+            app, ["replay", "pol.parquet", "--condition", f"policy:{path}", "--out", "rep.parquet"]
+        )
         missing = runner.invoke(app, ["run", "--condition", "policy:nothing.npz", "--out", "x.parquet"])
         (tmp_path / "junk.npz").write_text("not a zip")
         junk = runner.invoke(app, ["run", "--condition", "policy:junk.npz", "--out", "x.parquet"])
@@ -129,6 +132,7 @@ def test_run_condition_policy_drives_a_trial_and_a_bad_file_is_one_line(tmp_path
         os.chdir(cwd)
     assert ok.exit_code == 0, ok.output
     assert (tmp_path / "pol.parquet").is_file() and "completed=True" in ok.output.replace("\n", "")
+    assert replay.exit_code == 0 and (tmp_path / "rep.parquet").is_file(), replay.output
     cases = (
         (missing, "no such file"),
         (junk, "not a readable .npz"),

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from coopsteer import __version__
-from coopsteer.codes import BUILTIN_CONDITIONS, condition_error, is_condition
+from coopsteer.codes import condition_error, is_condition, is_user_assist
 from coopsteer.config import Settings
 from coopsteer.estimation.cooperative import estimate_status, estimator_params
 from coopsteer.logs.decide import decide_builtin, decide_user
@@ -94,7 +94,7 @@ def design_records(condition: str, settings: Settings, dt: float):
     from coopsteer.records import fill
 
     m = np.zeros(1, MEASURED_DTYPE)
-    if condition in BUILTIN_CONDITIONS:
+    if not is_user_assist(condition):
         p, s = np.zeros(1, assist.params_dtype()), np.zeros(1, assist.state_dtype())
         assist.fill_params(p[0], settings.with_condition(condition).assist, settings.vehicle.speed_mps, dt)
         return None, m, p, s

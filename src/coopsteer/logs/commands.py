@@ -69,7 +69,7 @@ def replay(
     log: Annotated[Path, typer.Argument(help="a log: coopsteer Parquet/MCAP, or foreign with --map")],
     map_: MapOpt = None,
     condition: Annotated[
-        str, typer.Option(help="assist to replay: a built-in or file.py:function")
+        str, typer.Option(help="assist to replay: a built-in, file.py:function or policy:x.npz")
     ] = "gain_tuned",
     out: Annotated[Path, typer.Option(help="Parquet of the replayed decisions")] = Path("replay.parquet"),
     plot: Annotated[Path | None, typer.Option(help="PNG of the Fig. 5-style replay figure")] = None,

@@ -44,7 +44,9 @@ def drive(
     config: Annotated[Path | None, Opt(help="model settings TOML (as for `coopsteer study`)")] = None,
     rig: Annotated[Path | None, Opt(help="rig settings TOML (docs/realtime.md)")] = None,
     seed: Annotated[int, Opt(help="study seed (condition order, virtual participant)")] = 2015,
-    condition: Annotated[str, Opt(help="free drive: a built-in or file.py:function")] = "gain_tuned",
+    condition: Annotated[
+        str, Opt(help="free drive: a built-in, file.py:function or policy:x.npz")
+    ] = "gain_tuned",
     duration: Annotated[float | None, Opt(help="end every drive after this many seconds")] = None,
     headless: Annotated[bool, Opt(help="no window (virtual, sdl or can device)")] = False,
     live: Annotated[bool, Opt(help="the experimenter's live dashboard in this terminal")] = False,

@@ -133,10 +133,7 @@ SchedulerOpt = Annotated[str | None, typer.Option(help="address of a dask.distri
 def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
     condition: Annotated[
-        str,
-        typer.Option(
-            help="a built-in assist (none, gain_tuned, tlc, fdca, ...), file.py:function or policy:x.npz"
-        ),
+        str, typer.Option(help="a built-in (none, gain_tuned, tlc, ...), file.py:function or policy:x.npz")
     ] = "gain_tuned",
     participant: Annotated[
         str, typer.Option(help="participant of the sampled population: its number (2) or id (P02)")
@@ -195,10 +192,7 @@ def study(
     seed: Annotated[int, typer.Option(help="the one seed of the whole study")] = 2015,
     scenarios: Annotated[str, typer.Option(help="comma-separated scenario names or files")] = "A,B",
     conditions: Annotated[
-        str,
-        typer.Option(
-            help="comma-separated conditions: built-ins, file.py:function or policy:x.npz (balanced order)"
-        ),
+        str, typer.Option(help="comma-separated: built-ins, file.py:function, policy:x.npz (balanced order)")
     ] = ",".join(CONDITIONS),
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,

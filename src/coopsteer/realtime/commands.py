@@ -44,9 +44,7 @@ def drive(
     config: Annotated[Path | None, Opt(help="model settings TOML (as for `coopsteer study`)")] = None,
     rig: Annotated[Path | None, Opt(help="rig settings TOML (docs/realtime.md)")] = None,
     seed: Annotated[int, Opt(help="study seed (condition order, virtual participant)")] = 2015,
-    condition: Annotated[
-        str, Opt(help="free drive: a built-in, file.py:function or policy:x.npz")
-    ] = "gain_tuned",
+    condition: Annotated[str, Opt(help="free drive: built-in, file.py:fn or policy:x.npz")] = "gain_tuned",
     duration: Annotated[float | None, Opt(help="end every drive after this many seconds")] = None,
     headless: Annotated[bool, Opt(help="no window (virtual, sdl or can device)")] = False,
     live: Annotated[bool, Opt(help="the experimenter's live dashboard in this terminal")] = False,
@@ -83,27 +81,9 @@ def drive(
         age_band=age_band, licence_years=licence_years, handedness=handedness, consent=consent
     )
     options = DriveOptions(
-        participant,
-        scenario,
-        device,
-        out,
-        config,
-        rig,
-        seed,
-        condition,
-        duration,
-        headless,
-        overlay,
-        fullscreen,
-        resume,
-        strict,
-        max_torque,
-        max_rate,
-        wheel,
-        can_interface,
-        can_channel,
-        info,
-    )
+        participant, scenario, device, out, config, rig, seed, condition, duration, headless, overlay,
+        fullscreen, resume, strict, max_torque, max_rate, wheel, can_interface, can_channel, info,
+    )  # fmt: skip
     _run_drive(build_plan(options), answers, live)
 
 

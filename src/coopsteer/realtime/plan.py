@@ -131,20 +131,9 @@ def build_plan(o: DriveOptions) -> SessionPlan:
     scenario.check_against(settings.road.n_lanes)
     rig = _rig(o)
     plan = SessionPlan(
-        settings,
-        rig,
-        scenario,
-        o.device,
-        o.participant,
-        o.seed,
-        o.condition,
-        o.duration_s,
-        o.headless,
-        out=Path(o.out),
-        resume=o.resume,
-        strict=o.strict,
-        info=o.info,
-    )
+        settings, rig, scenario, o.device, o.participant, o.seed, o.condition, o.duration_s, o.headless,
+        out=Path(o.out), resume=o.resume, strict=o.strict, info=o.info,
+    )  # fmt: skip
     if o.participant is not None:
         plan.participant_params()  # checks the id
         person = o.device != "virtual"

@@ -232,13 +232,9 @@ def calibrate_wheel(
         if request.device == "sdl" and request.interactive and prompt is not None:
             _ask_axis_sign(wheel, prompt, request.duration_s)
         ident, _ = run_calibration(
-            wheel,
-            request.duration_s,
-            request.amplitude_nm,
-            max_torque_nm=max_torque,
-            dt=DT_S,
+            wheel, request.duration_s, request.amplitude_nm, max_torque_nm=max_torque, dt=DT_S,
             realtime=request.device == "sdl",
-        )
+        )  # fmt: skip
     except DeviceLost as exc:
         raise CalibrationError(f"calibration stopped, zero torque commanded: {exc}") from None
     finally:

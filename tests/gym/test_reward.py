@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coopsteer.codes import Maneuver
 from coopsteer.gym import SharedSteeringEnv, loop
 from coopsteer.gym.env import WEIGHT, WEIGHTS
 from coopsteer.model.road import lane_center
@@ -30,12 +31,14 @@ def step_terms(env, **fields):
     return dict(zip(loop.TERMS, terms, strict=True))
 
 
-def test_lane_is_the_squared_offset_from_the_drivers_plan_in_half_lanes_capped_at_one(env):
+def test_lane_is_the_squared_offset_from_the_drivers_place_in_half_lanes_while_keeping_the_lane(env):
     half = 0.5 * env.slots.params[0]["road"]["lane_width_m"]
-    quiet = {"assist.tau_das": 0.0, "driver.y_ref": 0.2}
+    quiet = {"assist.tau_das": 0.0, "driver.y_ref": 0.2, "driver.mode": Maneuver.KEEP}
     assert step_terms(env, **quiet, **{"vehicle.y": 0.2})["lane"] == 0.0
     assert step_terms(env, **quiet, **{"vehicle.y": 0.2 + 0.5 * half})["lane"] == pytest.approx(0.25)
     assert step_terms(env, **quiet, **{"vehicle.y": 0.2 - 3 * half})["lane"] == 1.0
+    changing = {**quiet, "driver.mode": Maneuver.CHANGE, "vehicle.y": 0.2 - 3 * half}
+    assert step_terms(env, **changing)["lane"] == 0.0  # a lane change is the intent part's
 
 
 def test_conflict_is_the_assists_negative_pseudo_power_while_the_driver_leads(env):

@@ -9,7 +9,9 @@ stacks (``traffic[i, :n_traffic[i]]``, ...), so one call serves any number of th
 The reward's parts (each in [0, 1], a penalty; the reward is minus their weighted sum, see
 ``docs/gym.md``), per plant step and averaged over the period unless said otherwise:
 
-* ``lane``: ((y - y_ref) / (w/2))^2, capped at 1 — the vehicle off the driver's own plan y_ref;
+* ``lane``: ((y - y_ref) / (w/2))^2, capped at 1, while the driver keeps its lane — the vehicle
+  off the driver's own place in the lane y_ref (0 during the driver's lane changes, which
+  ``intent`` covers);
 * ``conflict``: max(0, -tau_das ydot) / (T_max * 0.5 m/s), capped at 1, when the driver does
   positive pseudo-work (tau_c ydot > 0) — the assist's negative pseudo-work against the driver;
 * ``intent``: max(0, -tau_das e_l) / (T_max * w/2), capped at 1, e_l = y(driver's lane) - y — the
@@ -20,6 +22,7 @@ The reward's parts (each in [0, 1], a penalty; the reward is minus their weighte
 
 from coopsteer._jit import borrowed, jit
 from coopsteer.assist.external import command, observe
+from coopsteer.codes import Maneuver
 from coopsteer.model.road import lane_center
 from coopsteer.sim.step import step
 
@@ -43,7 +46,8 @@ def add_step_terms(s, p, terms):
     """Add this step's lane, conflict and intent penalties (each in [0, 1]) to ``terms``."""
     half = 0.5 * p.road.lane_width_m
     y, ydot, tau, t_max = s.vehicle.y, s.vehicle.ydot, s.assist.tau_das, p.assist.max_torque_nm
-    terms[LANE] += capped_square((y - s.driver.y_ref) / half)
+    if s.driver.mode == Maneuver.KEEP:
+        terms[LANE] += capped_square((y - s.driver.y_ref) / half)
     if s.wheel.tau_c * ydot > 0.0:
         terms[CONFLICT] += min(max(0.0, -tau * ydot) / (t_max * CONFLICT_SPEED_MPS), 1.0)
     e_lane = lane_center(s.driver.lane, p.road.lane_width_m, p.road.side) - y

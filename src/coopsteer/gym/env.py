@@ -183,11 +183,12 @@ class SharedSteeringEnv(gym.Env):
         Model settings (the default ones if not given); the assist condition is replaced.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
 
     def __init__(self, render_mode=None, **options):
         self.episodes = Episodes(**options)
         self.observation_space, self.action_space = self.episodes.spaces()
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.episodes.period_s}
         self.render_mode = render_mode
         self.slots = Slots(1)
         self._view = self.trial = None

@@ -145,11 +145,12 @@ def test_run_condition_policy_drives_a_trial_and_a_bad_file_is_one_line(tmp_path
     assert not any((tmp_path / name).exists() for name in ("x.parquet", "st", "dr"))
 
 
-def test_the_policy_assist_drives_as_the_environment_under_the_same_policy(tmp_path):
+@pytest.mark.parametrize(("mode", "n_out"), [("torque", 1), ("gain_target", 2)])
+def test_the_policy_assist_drives_as_the_environment_under_the_same_policy(tmp_path, mode, n_out):
     rng = np.random.default_rng(8)
-    path = policy.save_policy(tmp_path / "p.npz", random_layers(rng, [N_OBS, 16, 1]), "tanh", "torque")
+    path = policy.save_policy(tmp_path / "p.npz", random_layers(rng, [N_OBS, 16, n_out]), "tanh", mode)
     loaded = policy.load_policy(path)
-    env = SharedSteeringEnv(scenario="lane_change")
+    env = SharedSteeringEnv(scenario="lane_change", action_mode=mode)
     obs, _ = env.reset(seed=4)
     trial = replace(env.trial, settings=env.trial.settings.with_condition(f"policy:{path}"))
     ctx = trial.context()
@@ -179,3 +180,15 @@ def test_a_real_sb3_ppo_policy_exports_to_its_deterministic_action(tmp_path):
             np.clip(policy.numpy_forward(loaded, obs.astype(float)), -1, 1), action, atol=1e-6
         )
         obs, *_ = env.step(np.array([0.8]))
+
+
+def test_a_policy_condition_is_named_by_its_file_in_logs_and_figures():
+    from coopsteer.codes import Condition, is_condition, is_user_assist
+    from coopsteer.study.design import log_name
+    from coopsteer.study.labels import condition_label
+
+    key = "policy:runs/best.npz"
+    assert is_condition(key) and not is_user_assist(key) and Condition.from_key(key) == Condition.POLICY
+    assert not is_condition("policy") and not is_condition("policy:x.pt")
+    assert log_name("A", "P01", key) == "A-P01-policy_best.parquet"
+    assert condition_label(key) == "policy best"

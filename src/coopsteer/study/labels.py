@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from coopsteer.codes import Condition
+from coopsteer.codes import Condition, is_policy
+from coopsteer.codes import condition_label as policy_label
 
 #: Colours of the paper's conditions; others take the next colour of :data:`EXTRA_COLORS`.
 CONDITION_COLORS = {"none": "#777777", "gain_tuned": "#1f77b4", "tlc": "#d62728"}
@@ -27,6 +28,8 @@ METRIC_LABELS = {
 
 def condition_label(key: str) -> str:
     """The paper's name of a condition (``"gain_tuned"`` -> ``"Gain-tuned"``), else the key itself."""
+    if is_policy(key):
+        return policy_label(key)
     try:
         return Condition.from_key(key).label
     except ValueError:

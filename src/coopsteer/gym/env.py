@@ -58,25 +58,25 @@ class Slots:
         self.obs, self.terms = np.zeros((n, N_OBS)), np.zeros((n, len(loop.TERMS)))
         self.ends, self.actions = np.full(n, loop.RUNNING, np.int64), np.zeros((n, 2))
 
-    def _fit(self, name: str, arr: np.ndarray) -> None:
-        """Put ``arr`` into its stack, growing the stack when it is the longest yet."""
+    def _fit(self, i: int, name: str, arr: np.ndarray) -> None:
+        """Put ``arr`` into slot ``i`` of its stack, growing the stack when it is the longest yet."""
         have = self.padded.get(name)
         if have is None or have.shape[1] < arr.shape[0]:
             grown = np.zeros((self.n, max(arr.shape[0], 1), *arr.shape[1:]), arr.dtype)
             if have is not None:
                 grown[:, : have.shape[1]] = have
             self.padded[name] = have = grown
-        have[self.index, : arr.shape[0]] = arr
-        self.length[name][self.index] = arr.shape[0]
+        have[i, : arr.shape[0]] = arr
+        self.length[name][i] = arr.shape[0]
 
     def load(self, i: int, ctx: Context) -> None:
         """Slot ``i`` takes the context ``ctx`` (completed at t = 0: :meth:`Context.begin`)."""
-        self.states[i], self.params[i], self.index = ctx.state[0], ctx.params[0], i
+        self.states[i], self.params[i] = ctx.state[0], ctx.params[0]
         if self.rings is None:
             self.rings = np.zeros((self.n, *ctx.rings.shape))
         self.rings[i] = ctx.rings
         for name in self.length:
-            self._fit(name, getattr(ctx, name))
+            self._fit(i, name, getattr(ctx, name))
         self._arrays = self.arrays()
 
     def arrays(self) -> tuple:

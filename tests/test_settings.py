@@ -41,7 +41,7 @@ def test_plant_and_road_defaults_equal_the_spec():
     assert (v.cf_n_per_rad, v.cr_n_per_rad) == (120e3, 150e3)
     assert v.trail_m == 0.04
     # the two plant values the paper does not report, fitted on Scenario A (docs/calibration.md)
-    assert (v.steering_ratio, v.feel_factor) == (14.0, 0.35)
+    assert (v.steering_ratio, v.feel_factor) == (14.0, 0.338)
     assert v.tyre == "linear"
     assert (s.steering.wheel_inertia_kgm2, s.steering.wheel_damping_nms_per_rad) == (0.05, 0.3)
     assert (s.road.lane_width_m, s.road.n_lanes, s.road.traffic_side) == (3.0, 2, "left")
@@ -196,22 +196,22 @@ def test_with_condition_validates_the_condition():
 
 def test_a_driver_table_may_give_only_some_of_a_distribution(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text("[driver.lc_duration_s]\nmean = 4.5\n")
-    dist = load_config(path).driver.lc_duration_s
-    default = Settings().driver.lc_duration_s
-    assert (dist.mean, dist.sd, dist.low, dist.high) == (4.5, default.sd, default.low, default.high)
+    path.write_text("[driver.lc_speed_mps]\nmean = 1.5\n")
+    dist = load_config(path).driver.lc_speed_mps
+    default = Settings().driver.lc_speed_mps
+    assert (dist.mean, dist.sd, dist.low, dist.high) == (1.5, default.sd, default.low, default.high)
     assert load_config(path).driver.delay_s == Settings().driver.delay_s
 
 
 def test_a_partial_distribution_is_still_checked(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text("[driver.lc_duration_s]\nmean = 9.0\n")  # above the default bound of 7 s
-    with pytest.raises(ConfigError, match="driver.lc_duration_s.*low <= mean <= high.*give low and high"):
+    path.write_text("[driver.lc_speed_mps]\nmean = 9.0\n")  # above the default bound of 2.5 m/s
+    with pytest.raises(ConfigError, match="driver.lc_speed_mps.*low <= mean <= high.*give low and high"):
         load_config(path)
-    path.write_text("[driver.lc_duration_s]\nmean = 9.0\nhigh = 10.0\n")
-    assert load_config(path).driver.lc_duration_s.high == 10.0
-    path.write_text("[driver.lc_duration_s]\nmeen = 4.5\n")
-    with pytest.raises(ConfigError, match="unknown setting 'driver.lc_duration_s.meen'"):
+    path.write_text("[driver.lc_speed_mps]\nmean = 9.0\nhigh = 10.0\n")
+    assert load_config(path).driver.lc_speed_mps.high == 10.0
+    path.write_text("[driver.lc_speed_mps]\nmeen = 1.5\n")
+    with pytest.raises(ConfigError, match="unknown setting 'driver.lc_speed_mps.meen'"):
         load_config(path)
 
 

@@ -139,7 +139,7 @@ ConditionsOpt = Annotated[
 def run(
     scenario: Annotated[str, typer.Option(help="A, B or the path to a scenario .toml file")] = "A",
     condition: Annotated[
-        str, typer.Option(help="a built-in assist (none, gain_tuned, tlc, fdca, ...) or file.py:function")
+        str, typer.Option(help="a built-in (none, gain_tuned, tlc, ...), file.py:function or policy:x.npz")
     ] = "gain_tuned",
     participant: Annotated[
         str, typer.Option(help="participant of the sampled population: its number (2) or id (P02)")
@@ -516,6 +516,29 @@ def claims(folder: Annotated[Path, typer.Argument(help="a study folder (coopstee
 
     typer.echo(claims_text(check_claims(folder)))
     typer.echo(f"-> {(folder / 'claims.csv').resolve()}")
+
+
+@app.command()
+@reports_errors
+def validate(
+    folder: Annotated[Path, typer.Argument(help="a study folder that ran the scenario")],
+    reference: Annotated[
+        Path, typer.Option(help="CSV of measured values: scenario, condition, metric, mean, sd")
+    ],
+    scenario: Annotated[str, typer.Option(help="the scenario to score (the held-out one)")] = "B",
+):
+    """Score a study's Table 2 cells (means and SDs) on a held-out scenario against measured values."""
+    from coopsteer.study.validate import validate as score
+
+    table, summary = score(folder, reference, scenario)
+    typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    typer.echo(
+        f"means within one reference SD: {summary['means_within_1sd']} of {summary['cells']}; "
+        f"SD ratios within 0.6-1.6: {summary['sd_ratios_in_range']} of {summary['cells']}"
+    )
+    typer.echo(f"gain-tuned status sequence I-II-(IV/III)-I: {summary['status_sequence']}")
+    typer.echo(f"target switch relative to the marker crossing: {summary['switch_timing']}")
+    typer.echo(f"-> {(folder / f'validation_{scenario}.csv').resolve()}")
 
 
 @app.command()

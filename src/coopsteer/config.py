@@ -95,7 +95,7 @@ class VehicleConfig(Frozen):
     cr_n_per_rad: float = Field(150e3, gt=0, description="rear axle cornering stiffness")
     steering_ratio: float = Field(14.0, gt=0, description="G_s: wheel angle / road-wheel angle")
     trail_m: float = Field(0.04, ge=0, description="pneumatic + mechanical trail")
-    feel_factor: float = Field(0.35, ge=0, le=5, description="eta_feel: share of aligning torque felt")
+    feel_factor: float = Field(0.338, ge=0, le=5, description="eta_feel: share of aligning torque felt")
     viscosity_nms_per_rad: float = Field(0.3, ge=0, description="b_v: simulator viscosity on the wheel")
     tyre: Literal["linear", "saturating"] = Field("linear", description="tyre force model")
     friction_coefficient: float = Field(0.9, gt=0, le=2, description="mu, for the saturating tyre")
@@ -344,14 +344,14 @@ def _dist(mean: float, sd: float, low: float, high: float):
 
 
 #: Default correlations of the Gaussian copula over the driver parameters (``docs/driver-model.md``):
-#: a brisk driver has short lane changes, a high steering gain and a stiff arm; perception and
+#: a brisk driver has fast lane changes, a high steering gain and a stiff arm; perception and
 #: muscle delays go together; so do wander and tolerance, and the two overtaking thresholds.
 DEFAULT_CORRELATION: dict[str, dict[str, float]] = {
     "delay_s": {"activation_s": 0.3},
-    "steer_gain": {"k_arm_nm_per_rad": 0.3, "lc_stiffening": 0.2, "lc_duration_s": -0.4},
+    "steer_gain": {"k_arm_nm_per_rad": 0.3, "lc_stiffening": 0.2, "lc_speed_mps": 0.4},
     "wander_m": {"tolerance_m": 0.4},
-    "k_arm_nm_per_rad": {"lc_stiffening": 0.3, "lc_duration_s": -0.3},
-    "lc_stiffening": {"lc_duration_s": -0.3},
+    "k_arm_nm_per_rad": {"lc_stiffening": 0.3, "lc_speed_mps": 0.3},
+    "lc_stiffening": {"lc_speed_mps": 0.3},
     "start_gap_m": {"start_ttc_s": 0.5},
     "return_gap_m": {"ahead_clear_m": 0.3},
 }
@@ -409,28 +409,28 @@ class DriverPopulationConfig(Frozen):
 
     preview_s: Distribution = _dist(1.2, 0.1, 0.8, 2.0)
     delay_s: Distribution = _dist(0.2, 0.04, 0.1, 0.35)
-    steer_gain: Distribution = _dist(0.6, 0.1, 0.2, 1.2)
-    ff_gain: Distribution = _dist(1.0, 0.05, 0.0, 1.5)
+    steer_gain: Distribution = _dist(0.76, 0.1, 0.2, 1.2)
     integral_s: Distribution = _dist(15.0, 3.0, 3.0, 60.0)
-    wander_m: Distribution = _dist(0.25, 0.08, 0.0, 0.8)
-    tolerance_m: Distribution = _dist(0.3, 0.1, 0.0, 1.0)
+    wander_m: Distribution = _dist(0.21, 0.08, 0.0, 0.8)
+    tolerance_m: Distribution = _dist(0.365, 0.1, 0.0, 1.0)
     wander_tau_s: Distribution = _dist(4.0, 1.0, 1.0, 10.0)
     activation_s: Distribution = _dist(0.1, 0.02, 0.05, 0.2)
-    k_arm_nm_per_rad: Distribution = _dist(4.0, 1.0, 1.0, 15.0)
-    lc_stiffening: Distribution = _dist(8.0, 2.0, 1.0, 20.0)
+    k_arm_nm_per_rad: Distribution = _dist(3.2, 1.0, 1.0, 15.0)
+    lc_stiffening: Distribution = _dist(7.1, 2.0, 1.0, 20.0)
     sat_comp: Distribution = _dist(0.9, 0.1, 0.3, 1.3)
-    motor_noise_nm: Distribution = _dist(0.2, 0.1, 0.0, 0.6)
+    motor_noise_nm: Distribution = _dist(0.25, 0.1, 0.0, 0.6)
     motor_noise_tau_s: Distribution = _dist(0.15, 0.0, 0.15, 0.15)
     arm_inertia_kgm2: Distribution = _dist(0.06, 0.01, 0.01, 0.2)
     arm_damping_nms_per_rad: Distribution = _dist(0.5, 0.1, 0.05, 2.0)
-    lc_duration_s: Distribution = _dist(4.0, 0.5, 3.0, 7.0)
+    lc_speed_mps: Distribution = _dist(1.36, 0.3, 0.5, 2.5)
+    ease_s: Distribution = _dist(0.46, 0.1, 0.2, 1.5)
     start_gap_m: Distribution = _dist(45.0, 8.0, 20.0, 75.0)
     start_ttc_s: Distribution = _dist(7.0, 1.0, 3.0, 15.0)
     return_gap_m: Distribution = _dist(20.0, 5.0, 8.0, 40.0)
     ahead_clear_m: Distribution = _dist(60.0, 5.0, 30.0, 80.0)
-    offset_m: Distribution = _dist(0.0, 0.15, -0.6, 0.6)
+    offset_m: Distribution = _dist(0.0, 0.123, -0.6, 0.6)
     boundary_tlc_s: Distribution = _dist(2.0, 0.5, 0.5, 5.0)
-    conflict_rad: Distribution = _dist(0.05, 0.015, 0.01, 0.2)
+    conflict_rad: Distribution = _dist(0.053, 0.015, 0.01, 0.2)
     conflict_tau_s: Distribution = _dist(0.5, 0.1, 0.1, 2.0)
     motor_noise_sdn: Distribution = _dist(0.3, 0.15, 0.0, 1.5)
     copula: Literal["gaussian", "independent"] = Field(

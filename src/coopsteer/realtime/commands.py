@@ -45,7 +45,7 @@ def drive(
     config: Annotated[Path | None, Opt(help="model settings TOML (as for `coopsteer study`)")] = None,
     rig: Annotated[Path | None, Opt(help="rig settings TOML (docs/realtime.md)")] = None,
     seed: Annotated[int, Opt(help="study seed (condition order, virtual participant)")] = 2015,
-    condition: Annotated[str, Opt(help="free drive: a built-in or file.py:function")] = "gain_tuned",
+    condition: Annotated[str, Opt(help="free drive: built-in, file.py:fn or policy:x.npz")] = "gain_tuned",
     conditions: Annotated[
         str,
         Opt(

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from coopsteer.codes import Condition
+from coopsteer.codes import Condition, is_policy
+from coopsteer.codes import condition_label as policy_label
 
 #: Colours of the built-in conditions, one each; others take a colour of :data:`EXTRA_COLORS`.
 CONDITION_COLORS = {
@@ -21,6 +22,8 @@ CONDITION_COLORS = {
     "bandwidth": "#e377c2",
     "override": "#8c564b",
     "game": "#2ca02c",
+    "external": "#9467bd",
+    "policy": "#ff7f0e",
 }
 EXTRA_COLORS = ("#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 
@@ -36,6 +39,8 @@ METRIC_LABELS = {
 
 def condition_label(key: str) -> str:
     """The paper's name of a condition (``"gain_tuned"`` -> ``"Gain-tuned"``), else the key itself."""
+    if is_policy(key):
+        return policy_label(key)
     try:
         return Condition.from_key(key).label
     except ValueError:

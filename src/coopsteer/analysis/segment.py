@@ -319,15 +319,28 @@ def _signals(
     return _Signals(q, qd, th_q, thd_q, th_ref, quiet, _settled_from(quiet, hold), crossings)
 
 
-def segment_arrays(
-    t: np.ndarray, y: np.ndarray, theta: np.ndarray, dt: float, geom: LaneGeometry, params: SegmentParams
-) -> Segmentation:
-    """:func:`segment` on checked arrays: time [s], CG lateral position y [m], wheel angle θ [rad]."""
+def check_entry(geom: LaneGeometry, params: SegmentParams) -> None:
+    """Refuse a lane-entry hysteresis that reaches the lane centre (``lane_entry_m`` < w / 2).
+
+    Parameters
+    ----------
+    geom : LaneGeometry
+        Lane width and traffic side.
+    params : SegmentParams
+        The segmentation's thresholds.
+    """
     if params.lane_entry_m >= geom.marker_q_m:
         raise MetricsError(
             f"SegmentParams.lane_entry_m ({params.lane_entry_m} m) must be smaller than half the lane width "
             f"({geom.marker_q_m} m)"
         )
+
+
+def segment_arrays(
+    t: np.ndarray, y: np.ndarray, theta: np.ndarray, dt: float, geom: LaneGeometry, params: SegmentParams
+) -> Segmentation:
+    """:func:`segment` on checked arrays: time [s], CG lateral position y [m], wheel angle θ [rad]."""
+    check_entry(geom, params)
     q = geom.sign * y
     th_f = lowpass(theta, 1.0 / dt, params.filter_cutoff_hz, params.filter_order)
     thd_f = derivative(th_f, dt)

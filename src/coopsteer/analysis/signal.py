@@ -15,6 +15,8 @@ from functools import lru_cache
 import numpy as np
 from scipy import signal as _sig
 
+from coopsteer._jit import jit
+
 
 @lru_cache(maxsize=64)
 def butter_sos(order: int, cutoff_hz: float, fs_hz: float) -> np.ndarray:
@@ -100,7 +102,8 @@ def stationary_points(x: np.ndarray) -> np.ndarray:
     return np.flatnonzero((d[:-1] != d[1:]) | (d[1:] == 0)) + 1
 
 
-def _upward_reversals(values: np.ndarray, gap: float) -> int:
+@jit
+def upward_reversals(values: np.ndarray, gap: float) -> int:
     """Markkula & Engström's (2006) count of upward reversals through a sequence of stationary values."""
     count = 0
     ref = values[0]
@@ -136,7 +139,7 @@ def gap_reversals(values: np.ndarray, gap: float) -> int:
     values = np.asarray(values, dtype=float)
     if values.size < 2:
         return 0
-    return _upward_reversals(values, gap) + _upward_reversals(-values, gap)
+    return upward_reversals(values, gap) + upward_reversals(-values, gap)
 
 
 def runs(mask: np.ndarray) -> np.ndarray:

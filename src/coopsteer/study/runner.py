@@ -38,13 +38,8 @@ import numpy as np
 import pandas as pd
 
 from coopsteer.analysis._validate import lane_geometry
-from coopsteer.analysis.metrics import (
-    OPTIONAL_COLUMNS,
-    REQUIRED_COLUMNS,
-    MetricParams,
-    array_metrics,
-    trial_metrics,
-)
+from coopsteer.analysis.compiled import compiled_metrics
+from coopsteer.analysis.metrics import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, MetricParams, trial_metrics
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
 from coopsteer.errors import UserError
@@ -101,16 +96,18 @@ METRIC_PARAMS = MetricParams()
 def trial_row(job: TrialJob, result: TrialResult) -> dict:
     """The row of one trial: its labels, every metric (from the in-memory log) and its outcome.
 
-    The log's columns are scored as float64 arrays straight from the log array; a log that the
-    checks of :func:`coopsteer.analysis.metrics.trial_metrics` could refuse (fewer than two rows,
-    a non-finite required value) goes through them, so it gets their message.
+    The log's columns are scored where they are, as views of the log array, in one compiled
+    call (:func:`coopsteer.analysis.compiled.compiled_metrics`, equal to the reference
+    :func:`coopsteer.analysis.metrics.array_metrics`); a log that the checks of
+    :func:`coopsteer.analysis.metrics.trial_metrics` could refuse (fewer than two rows, a
+    non-finite required value) goes through them, so it gets their message.
     """
     road = job.settings.road
     geometry = lane_geometry(road.lane_width_m, road.traffic_side)
-    cols = {name: result.log[name].astype(float) for name in SCORED_COLUMNS}
+    cols = {name: result.log[name] for name in SCORED_COLUMNS}
     t = cols["t"]
     if t.size >= 2 and all(np.isfinite(cols[name]).all() for name in REQUIRED_COLUMNS):
-        scores = array_metrics(cols, float((t[-1] - t[0]) / (t.size - 1)), geometry, METRIC_PARAMS)
+        scores = compiled_metrics(cols, float((t[-1] - t[0]) / (t.size - 1)), geometry, METRIC_PARAMS)
     else:
         scores = trial_metrics(pd.DataFrame(cols), geometry, METRIC_PARAMS)
     return {

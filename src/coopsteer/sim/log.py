@@ -195,13 +195,16 @@ def read_log(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
     return read_parquet(path)
 
 
-def read_parquet(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
-    """Read a trial log and its metadata; missing schema columns raise :class:`LogError`."""
+def read_parquet(path: str | os.PathLike, columns: list[str] | None = None) -> tuple[pd.DataFrame, dict]:
+    """Read a trial log (all columns, or those of ``columns`` it has) and its metadata; a log
+    without ``t`` raises :class:`LogError`."""
     path = Path(path)
     if not path.exists():
         raise LogError(f"log file {path} does not exist")
     try:
-        table = pq.read_table(path)
+        if columns is not None:
+            columns = [c for c in pq.read_schema(path).names if c in columns]
+        table = pq.read_table(path, columns=columns)
     except (OSError, pa.ArrowInvalid) as exc:
         raise LogError(f"{path} is not a readable Parquet log ({exc})") from None
     raw = (table.schema.metadata or {}).get(METADATA_KEY, b"{}")

@@ -12,6 +12,11 @@ import pandas as pd  # noqa: E402
 from coopsteer.sim.plot import PANELS, status_axis  # noqa: E402
 from coopsteer.study.labels import condition_color, condition_label  # noqa: E402
 
+#: PNG encoding that favours speed (zlib level 1): a figure compresses in a fifth of the time,
+#: for files about a third larger. The margins are fixed (``subplots_adjust``, wide enough for
+#: the longest tick labels) instead of ``tight_layout``, which draws each figure twice.
+FAST_PNG = {"compress_level": 1}
+
 
 def lane_change_courses(
     trials: dict[str, pd.DataFrame],
@@ -53,8 +58,8 @@ def lane_change_courses(
         axes[0].legend(fontsize=7, loc="best")
     axes[-1].set_xlabel("time from marker crossing [s]")
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.subplots_adjust(left=0.13, right=0.975, bottom=0.055, top=0.96, hspace=0.17)
+    fig.savefig(path, dpi=110, pil_kwargs=FAST_PNG)
     plt.close(fig)
 
 
@@ -144,8 +149,9 @@ def bar_chart(
         fig.legend(
             handles.values(), handles.keys(), loc="lower center", ncol=len(handles), fontsize=8, frameon=False
         )
-    fig.tight_layout(rect=(0, 0.07 if len(handles) > 1 else 0, 1, 1))
-    fig.savefig(path, dpi=110)
+    bottom = 0.17 if len(handles) > 1 else 0.1
+    fig.subplots_adjust(left=0.11, right=0.98, bottom=bottom, top=0.83, wspace=0.06)
+    fig.savefig(path, dpi=110, pil_kwargs=FAST_PNG)
     plt.close(fig)
 
 

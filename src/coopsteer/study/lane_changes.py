@@ -35,6 +35,9 @@ MIN_RUN_S = 0.1
 #: The status sequence runs this long past the end of the lane-change region [s] (the return to I).
 STATUS_TAIL_S = 2.0
 
+#: The log columns the table reads (the others are left on disk).
+READ_COLUMNS = ["t", "y", "theta", "ydot", "y_d", "state"]
+
 LANE_CHANGE_COLUMNS = [
     "scenario",
     "participant",
@@ -121,7 +124,7 @@ def lane_change_table(
         if frames is not None and key in frames:
             frame, trial_road = frames[key], road or {}
         else:
-            frame, meta = read_parquet(folder / trial.log)
+            frame, meta = read_parquet(folder / trial.log, READ_COLUMNS)
             trial_road = meta.get("settings", {}).get("road", {})
         keys = dict(zip(("scenario", "participant", "condition"), key, strict=True))
         rows += [keys | row for row in trial_lane_changes(frame, trial_road)]

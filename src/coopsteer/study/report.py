@@ -250,7 +250,8 @@ def build_outputs(folder: str | Path) -> Path:
     figdir.mkdir(exist_ok=True)
     figures = time_course_figures(logs, figdir, manifest) + bar_figures(table, stats, figdir)
     conflict_section, conflict_figures = conflict_outputs(folder, per_trial, figdir)
-    sections, more = findings(folder, per_trial)
+    road = manifest.get("settings", {}).get("road")  # a study's: its logs need not be read again
+    sections, more = findings(folder, per_trial, logs if road else None, road)
     figures += conflict_figures + more
     return write_report(folder, manifest, per_trial, table, stats, figures, [conflict_section, *sections])
 
@@ -286,7 +287,9 @@ def conflict_outputs(folder: Path, per_trial: pd.DataFrame, figdir: Path) -> tup
     return section, figures
 
 
-def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Figure]]:
+def findings(
+    folder: Path, per_trial: pd.DataFrame, frames: dict | None = None, road: dict | None = None
+) -> tuple[list[str], list[Figure]]:
     """Report the lane changes: robustness (which ones the assist followed) and the paper's claims.
 
     Parameters
@@ -295,6 +298,10 @@ def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Fig
         The study folder (``robustness.csv``, ``followed_by_driver.csv`` and the figure are written).
     per_trial : pandas.DataFrame
         One metrics row per trial.
+    frames : dict, optional
+        Logs read already, by (scenario, participant, condition); the others are read.
+    road : dict, optional
+        The study's road settings (for ``frames``).
 
     Returns
     -------
@@ -308,7 +315,7 @@ def findings(folder: Path, per_trial: pd.DataFrame) -> tuple[list[str], list[Fig
     if per_trial.empty:
         note = "<p>Robustness and the paper's findings are not shown: they read the trials' logs, "
         return [note + "and this study kept none (<code>--logs none</code>).</p>"], []
-    events = lane_change_table(folder, per_trial)
+    events = lane_change_table(folder, per_trial, frames, road)
     followed, drivers, figure = write_robustness(folder, events)
     parts = ["<h2>Robustness: lane changes the assist followed</h2>", frame_html(followed)]
     parts += ["<h3>Per driver</h3>", frame_html(drivers)]

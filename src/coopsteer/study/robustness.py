@@ -26,6 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from coopsteer.study.figures import FAST_PNG  # noqa: E402
 from coopsteer.study.labels import condition_color, condition_label  # noqa: E402
 
 ASSISTED = ("gain_tuned", "tlc")
@@ -88,8 +89,8 @@ def plot_followed_by_briskness(drivers: pd.DataFrame, path: Path) -> Path:
         ax.set_ylabel("share of lane changes the target followed", fontsize=8)
         ax.set_ylim(-0.05, 1.05)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.subplots_adjust(left=0.08, right=0.975, bottom=0.17, top=0.9, wspace=0.22)
+    fig.savefig(path, dpi=90, pil_kwargs=FAST_PNG)
     plt.close(fig)
     return path
 

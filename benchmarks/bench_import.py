@@ -9,7 +9,9 @@ docs/performance.md::
 The log is written first (not timed against the target): a rig's 1 kHz topic ``/rig/state`` of
 JSON messages with six fields, zstd chunks of 1 MiB, as a data-acquisition loop writes one
 message per tick. The import then runs in a fresh process (``coopsteer import`` through the
-library), so its peak resident memory (``getrusage``) is its own.
+library), so its peak resident memory (``getrusage``) is its own; the process that reads half
+the file's chunks beside it is counted too (its CPU time and its peak, added to the import's:
+an upper bound of the two at once).
 """
 
 from __future__ import annotations
@@ -110,14 +112,15 @@ def child(log: Path, mapping: Path | None, out: Path) -> None:
     imported = import_log(log, mapping)
     imported.save(out)
     elapsed = time.perf_counter() - start
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    cpu = usage.ru_utime + usage.ru_stime
+    usage, worker = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = usage.ru_utime + usage.ru_stime + worker.ru_utime + worker.ru_stime
     print(
         json.dumps(
             {
                 "seconds": elapsed,
                 "cpu_s": cpu,
                 "peak_rss_mb": usage.ru_maxrss / 1024,
+                "worker_rss_mb": worker.ru_maxrss / 1024,
                 "rows": len(imported.frame),
             }
         )
@@ -176,10 +179,12 @@ def main() -> None:
         result = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
         cmd = [sys.executable, __file__, "--floor", str(log)]
         floor = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
-    ok = result["seconds"] < 20 and result["peak_rss_mb"] < 1024
+    both = result["peak_rss_mb"] + result["worker_rss_mb"]
+    ok = result["seconds"] < 20 and both < 1024
     print(
-        f"import: {result['rows']:,} rows in {result['seconds']:.1f} s wall ({result['cpu_s']:.1f} s CPU), "
-        f"peak RSS {result['peak_rss_mb']:.0f} MiB -> {'within' if ok else 'OUTSIDE'} 20 s / 1 GB"
+        f"import: {result['rows']:,} rows in {result['seconds']:.1f} s wall ({result['cpu_s']:.1f} s CPU, "
+        f"reader worker included), peak RSS {result['peak_rss_mb']:.0f} MiB + reader worker "
+        f"{result['worker_rss_mb']:.0f} MiB = {both:.0f} MiB -> {'within' if ok else 'OUTSIDE'} 20 s / 1 GB"
     )
     print(
         f"mcap library alone, iterating the {floor['rows']:,} messages undecoded: "

@@ -2,15 +2,20 @@
 
 An indexed file is read chunk by chunk in file order (``mcap.stream_reader.breakup_chunk``), so
 the messages of a topic come in the order they were written and memory holds one chunk's
-messages at a time; a file without a summary is streamed (``mcap.reader.NonSeekingReader``).
+messages at a time; a large one is read by two processes at once, each half its chunks (the
+library parses records in Python, at a few microseconds a message), and the halves joined in
+file order. A file without a summary is streamed (``mcap.reader.NonSeekingReader``).
 JSON channels are decoded one chunk at a time by one ``json.loads`` of the chunk's messages.
 """
 
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
 import struct
 from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from mcap.data_stream import ReadDataStream
@@ -31,6 +36,10 @@ from coopsteer.logs.readers import (
     sinks_for,
 )
 from coopsteer.sim.log import LogError
+
+#: An indexed file of at least this many chunks (of 1 MiB: about 12,000 messages each) is read by
+#: two processes, half the chunks each; below, starting a process would cost more than it saves.
+PARALLEL_CHUNKS = 32
 
 #: What a corrupt or truncated file raises inside the library (and zstd / lz4 below it).
 _BROKEN = (McapError, struct.error, EOFError, ValueError, KeyError, IndexError, RuntimeError, OSError)
@@ -94,21 +103,98 @@ def _append(batch: dict, msg: Message) -> None:
     pubs.append(msg.publish_time)
 
 
-def _read_chunks(f, summary, sinks: dict[str, TopicSink]) -> None:
-    wanted = {cid for cid, c in summary.channels.items() if c.topic in sinks}
-    decoders = _Decoders(summary.channels, summary.schemas)
-    counts = summary.statistics.channel_message_counts if summary.statistics else {}
-    for topic, sink in sinks.items():
-        sink.reserve(sum(counts.get(cid, 0) for cid in wanted if summary.channels[cid].topic == topic))
+def _wanted(summary, sinks: dict[str, TopicSink]) -> set[int]:
+    """The ids of the channels whose topics are mapped."""
+    return {cid for cid, c in summary.channels.items() if c.topic in sinks}
+
+
+def _chunk_offsets(summary, wanted: set[int]) -> list[int]:
+    """File offsets of the chunks that hold a wanted channel's messages, in file order."""
+    offsets = []
     for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-        if not any(index.message_index_offsets.get(cid) for cid in wanted) and index.message_index_offsets:
+        if index.message_index_offsets and not any(index.message_index_offsets.get(c) for c in wanted):
             continue
-        f.seek(index.chunk_start_offset + 1 + 8)  # past the chunk record's opcode and length
+        offsets.append(index.chunk_start_offset)
+    return offsets
+
+
+def _read_offsets(f, offsets: list[int], summary, sinks: dict[str, TopicSink]) -> None:
+    """Feed the wanted messages of the chunks at ``offsets`` to the sinks, chunk by chunk."""
+    wanted, decoders = _wanted(summary, sinks), _Decoders(summary.channels, summary.schemas)
+    for offset in offsets:
+        f.seek(offset + 1 + 8)  # past the chunk record's opcode and length
         batch: dict = defaultdict(lambda: ([], [], []))
         for rec in breakup_chunk(Chunk.read(ReadDataStream(f))):
             if type(rec) is Message and rec.channel_id in wanted:
                 _append(batch, rec)
         _feed(batch, decoders, sinks)
+
+
+def read_part(path: Path, mapping: Mapping, offsets: list[int]) -> dict[str, tuple]:
+    """The mapped signals of the chunks at ``offsets`` (run by a worker process).
+
+    Parameters
+    ----------
+    path : Path
+        An indexed MCAP file.
+    mapping : Mapping
+        The mapping.
+    offsets : list of int
+        File offsets of chunk records, in file order.
+
+    Returns
+    -------
+    dict
+        Per topic: (stamps [ns], values by signal name, message count).
+    """
+    sinks = sinks_for(mapping)
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+        _read_offsets(f, offsets, summary, sinks)
+    return {
+        topic: (sink.stamps.array(), {n: v.array() for n, v in sink.values.items()}, sink.count)
+        for topic, sink in sinks.items()
+    }
+
+
+def _merge(sinks: dict[str, TopicSink], part: dict[str, tuple]) -> None:
+    """Append a worker's signals (:func:`read_part`) to the sinks."""
+    for topic, (stamps, values, count) in part.items():
+        sink = sinks[topic]
+        sink.stamps.extend(stamps)
+        for name, v in values.items():
+            sink.values[name].extend(v)
+        sink.count += count
+
+
+def _read_chunks(path: Path, mapping: Mapping, f, summary, sinks: dict[str, TopicSink]) -> None:
+    """Read the wanted chunks: the second half in a worker process when the file has at least
+    :data:`PARALLEL_CHUNKS` of them and two cores, the first here at the same time.
+
+    The halves are joined in file order, so the signals are those of a serial read; if the
+    worker fails (a bad message, a broken chunk), its half is read here again, so the error
+    names the same message as a serial read would.
+    """
+    wanted = _wanted(summary, sinks)
+    counts = summary.statistics.channel_message_counts if summary.statistics else {}
+    for topic, sink in sinks.items():
+        sink.reserve(sum(counts.get(cid, 0) for cid in wanted if summary.channels[cid].topic == topic))
+    offsets = _chunk_offsets(summary, wanted)
+    if len(offsets) < PARALLEL_CHUNKS or len(os.sched_getaffinity(0)) < 2:
+        _read_offsets(f, offsets, summary, sinks)
+        return
+    half = len(offsets) // 2
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        second = pool.submit(read_part, path, mapping, offsets[half:])
+        _read_offsets(f, offsets[:half], summary, sinks)
+        try:
+            part = second.result()
+        except Exception:  # noqa: BLE001 - any failure in the worker: read its half here for the message
+            part = None
+    if part is None:
+        _read_offsets(f, offsets[half:], summary, sinks)
+    else:
+        _merge(sinks, part)
 
 
 def _read_stream(f, sinks: dict[str, TopicSink]) -> set[str]:
@@ -152,7 +238,7 @@ def read_mcap(path: Path, mapping: Mapping):
             summary = reader.get_summary()
             if summary is not None and summary.chunk_indexes:
                 check_topics(path, {c.topic for c in summary.channels.values()}, sinks)
-                _read_chunks(f, summary, sinks)
+                _read_chunks(path, mapping, f, summary, sinks)
                 meta = _metadata(reader)
             else:
                 seen = _read_stream(f, sinks)

@@ -151,8 +151,13 @@ def read_part(path: Path, mapping: Mapping, offsets: list[int]) -> dict[str, tup
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
         _read_offsets(f, offsets, summary, sinks)
+    # the filled part of each array as a view (pickled as its n values, no copy made here)
     return {
-        topic: (sink.stamps.array(), {n: v.array() for n, v in sink.values.items()}, sink.count)
+        topic: (
+            sink.stamps.data[: sink.stamps.n],
+            {n: v.data[: v.n] for n, v in sink.values.items()},
+            sink.count,
+        )
         for topic, sink in sinks.items()
     }
 

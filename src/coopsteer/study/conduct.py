@@ -3,7 +3,7 @@
 A study folder holds ``manifest.json`` (settings, seed, participants, version),
 ``metrics.parquet`` (one row of metrics per finished trial, scored from the trial's arrays in
 memory and rewritten atomically as trials finish, so an interrupted study loses at most the
-last second of work), the logs the ``logs`` policy keeps in ``logs/`` (each written
+last seconds of work), the logs the ``logs`` policy keeps in ``logs/`` (each written
 atomically), and the outputs of :func:`coopsteer.study.report.build_outputs`. Started again
 with the same settings, a study skips the trials whose rows are already there (and whose log,
 where the policy keeps one, exists); with other settings it refuses, so nothing written is
@@ -390,8 +390,9 @@ class MetricsStore:
     def add(self, row: dict) -> None:
         self.rows[self.key(row)] = row
         self.unsaved = True
-        # at most every SAVE_EVERY_S, and rarely enough that rewriting takes < 5 % of the time
-        if time.monotonic() - self.saved_at >= max(SAVE_EVERY_S, 20 * self.save_s):
+        # at most every SAVE_EVERY_S, and rarely enough that rewriting takes < 1 % of the time
+        # (it runs in the process that also schedules the workers)
+        if time.monotonic() - self.saved_at >= max(SAVE_EVERY_S, 100 * self.save_s):
             self.save()
 
     def frame(self) -> pd.DataFrame:

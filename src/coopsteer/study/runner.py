@@ -57,11 +57,13 @@ CONNECT_TIMEOUT_S = 3
 
 
 #: dask's own periodic work on the workers, reduced: its statistical profiler (a stack sample
-#: every 10 ms) off and the system monitor every 2 s instead of 0.5 s; on compute-bound workers
-#: they cost CPU in proportion to the wall time.
+#: every 10 ms) off, the system monitor every 2 s instead of 0.5 s and the memory monitor every
+#: second instead of ten times a second; on compute-bound workers they cost CPU in proportion to
+#: the wall time.
 QUIET_DASK = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
 }
 
 
@@ -353,7 +355,7 @@ def run_trials(
 
 
 def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: bool = True) -> Iterator:
-    """Pass ``rows`` through with a progress bar and ETA (rich) on stderr.
+    """Pass ``rows`` through with a progress bar and ETA (rich) on stderr, redrawn twice a second.
 
     ``total`` counts every trial of the run, ``completed`` those done before it started (a
     resumed run); ``label(item)`` gives the text beside the bar.
@@ -362,7 +364,8 @@ def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: b
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    with Progress(*columns, console=Console(stderr=True), disable=not enabled, transient=True) as bar:
+    options = {"console": Console(stderr=True), "transient": True, "refresh_per_second": 2}
+    with Progress(*columns, disable=not enabled, **options) as bar:
         task = bar.add_task("simulating trials", total=total, completed=completed)
         for item in rows:
             yield item

@@ -38,13 +38,8 @@ import numpy as np
 import pandas as pd
 
 from coopsteer.analysis._validate import lane_geometry
-from coopsteer.analysis.metrics import (
-    OPTIONAL_COLUMNS,
-    REQUIRED_COLUMNS,
-    MetricParams,
-    array_metrics,
-    trial_metrics,
-)
+from coopsteer.analysis.compiled import compiled_metrics
+from coopsteer.analysis.metrics import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, MetricParams, trial_metrics
 from coopsteer.config import Settings
 from coopsteer.driver.population import Participant
 from coopsteer.errors import UserError
@@ -62,11 +57,13 @@ CONNECT_TIMEOUT_S = 3
 
 
 #: dask's own periodic work on the workers, reduced: its statistical profiler (a stack sample
-#: every 10 ms) off and the system monitor every 2 s instead of 0.5 s; on compute-bound workers
-#: they cost CPU in proportion to the wall time.
+#: every 10 ms) off, the system monitor every 2 s instead of 0.5 s and the memory monitor every
+#: second instead of ten times a second; on compute-bound workers they cost CPU in proportion to
+#: the wall time.
 QUIET_DASK = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
 }
 
 
@@ -101,16 +98,18 @@ METRIC_PARAMS = MetricParams()
 def trial_row(job: TrialJob, result: TrialResult) -> dict:
     """The row of one trial: its labels, every metric (from the in-memory log) and its outcome.
 
-    The log's columns are scored as float64 arrays straight from the log array; a log that the
-    checks of :func:`coopsteer.analysis.metrics.trial_metrics` could refuse (fewer than two rows,
-    a non-finite required value) goes through them, so it gets their message.
+    The log's columns are scored where they are, as views of the log array, in one compiled
+    call (:func:`coopsteer.analysis.compiled.compiled_metrics`, equal to the reference
+    :func:`coopsteer.analysis.metrics.array_metrics`); a log that the checks of
+    :func:`coopsteer.analysis.metrics.trial_metrics` could refuse (fewer than two rows, a
+    non-finite required value) goes through them, so it gets their message.
     """
     road = job.settings.road
     geometry = lane_geometry(road.lane_width_m, road.traffic_side)
-    cols = {name: result.log[name].astype(float) for name in SCORED_COLUMNS}
+    cols = {name: result.log[name] for name in SCORED_COLUMNS}
     t = cols["t"]
     if t.size >= 2 and all(np.isfinite(cols[name]).all() for name in REQUIRED_COLUMNS):
-        scores = array_metrics(cols, float((t[-1] - t[0]) / (t.size - 1)), geometry, METRIC_PARAMS)
+        scores = compiled_metrics(cols, float((t[-1] - t[0]) / (t.size - 1)), geometry, METRIC_PARAMS)
     else:
         scores = trial_metrics(pd.DataFrame(cols), geometry, METRIC_PARAMS)
     return {
@@ -358,7 +357,7 @@ def run_trials(
 
 
 def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: bool = True) -> Iterator:
-    """Pass ``rows`` through with a progress bar and ETA (rich) on stderr.
+    """Pass ``rows`` through with a progress bar and ETA (rich) on stderr, redrawn twice a second.
 
     ``total`` counts every trial of the run, ``completed`` those done before it started (a
     resumed run); ``label(item)`` gives the text beside the bar.
@@ -367,7 +366,8 @@ def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: b
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    with Progress(*columns, console=Console(stderr=True), disable=not enabled, transient=True) as bar:
+    options = {"console": Console(stderr=True), "transient": True, "refresh_per_second": 2}
+    with Progress(*columns, disable=not enabled, **options) as bar:
         task = bar.add_task("simulating trials", total=total, completed=completed)
         for item in rows:
             yield item

@@ -310,6 +310,7 @@ def findings(
     figures : list of Figure
         The robustness figure with its caption.
     """
+    total = len(per_trial)
     if "log" in per_trial.columns:  # the findings read logs: those the study kept (--logs)
         per_trial = per_trial[per_trial["log"].fillna("") != ""]
     if per_trial.empty:
@@ -317,7 +318,14 @@ def findings(
         return [note + "and this study kept none (<code>--logs none</code>).</p>"], []
     events = lane_change_table(folder, per_trial, frames, road)
     followed, drivers, figure = write_robustness(folder, events)
-    parts = ["<h2>Robustness: lane changes the assist followed</h2>", frame_html(followed)]
+    parts = ["<h2>Robustness: lane changes the assist followed</h2>"]
+    if len(per_trial) < total:
+        parts.append(
+            f"<p>The lane-change figures below (robustness, status sequence, switch timing) come from the "
+            f"{len(per_trial)} of {total} trials whose logs were kept; run the study with "
+            "<code>--logs all</code> for all of them.</p>"
+        )
+    parts.append(frame_html(followed))
     parts += ["<h3>Per driver</h3>", frame_html(drivers)]
     if (per_trial["scenario"] == "A").any():
         claims = check_claims(folder, events)

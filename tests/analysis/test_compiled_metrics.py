@@ -29,7 +29,7 @@ def assert_same(reference: dict, compiled: dict) -> None:
 def both(cols: dict, dt: float, side: str = "left", params: MetricParams = MetricParams()):
     geom = lane_geometry(3.0, side)
     floats = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
-    return array_metrics(floats, dt, geom, params), compiled_metrics(cols, dt, geom, params)
+    return array_metrics(floats, dt, geom, params), compiled_metrics(cols, dt, geom, params)[0]
 
 
 @pytest.fixture(scope="module")

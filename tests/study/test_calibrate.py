@@ -58,7 +58,7 @@ def test_a_search_is_stored_resumed_and_written(tmp_path):
     study = cal.calibrate(tmp_path / "c", plan, budget=1)
     assert len(study.trials) == 1
     assert study.trials[0].params["driver.wander_m"] == Settings().driver.wander_m.mean  # settings first
-    assert not (tmp_path / "c" / "candidates" / "0000" / "logs").exists()
+    assert not any((tmp_path / "c" / "candidates" / "0000").glob("logs/*.parquet"))  # scored in memory
     study = cal.calibrate(tmp_path / "c", plan, budget=1)  # resumed from the folder's journal
     assert len(study.trials) == 2
     assert {"means", "spreads", "claims", "timing"} <= set(study.trials[1].user_attrs)

@@ -94,3 +94,16 @@ def test_claims_command_prints_verdicts_and_refuses_a_folder_without_scenario_a(
     result = CliRunner().invoke(app, ["claims", str(folder)])
     assert result.exit_code == 2 and "no Scenario A trials" in result.output
     assert len(result.output.strip().splitlines()) == 1
+
+
+def test_the_lane_change_claims_need_no_logs(tmp_path):
+    """A study that kept no logs still judges the status sequence and the switch timing: the
+    worker scored every trial's lane changes in memory."""
+    from coopsteer.config import Settings
+    from coopsteer.study.conduct import StudyPlan, run_study
+
+    run_study(tmp_path, StudyPlan(Settings(), ("A",), 2, 5), progress=False, workers=1, logs="none")
+    assert not any((tmp_path / "logs").glob("*.parquet"))
+    table = check_claims(tmp_path).set_index("claim")
+    assert "of 12 lane changes" in table.loc["gain_tuned_status_sequence", "simulated"]
+    assert "tlc" in table.loc["switch_timing_similar", "simulated"]

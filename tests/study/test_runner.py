@@ -107,3 +107,24 @@ def test_a_second_local_cluster_in_one_process_starts_too(tmp_path):
     )
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=240)
     assert "both started" in done.stdout, done.stderr[-2000:]
+
+
+def test_lane_changes_scored_in_memory_are_the_rows_read_from_the_log():
+    """The worker's lane-change rows (compiled segmentation) equal those of the saved log."""
+    import json
+
+    import pandas as pd
+
+    from coopsteer.sim.run import Trial, run_trial
+    from coopsteer.study.lane_changes import trial_lane_changes
+    from coopsteer.study.runner import run_job
+
+    for job in _jobs():
+        memory = pd.DataFrame(json.loads(run_job(job)["lane_changes"]))
+        log = run_trial(Trial(job.settings, job.participant, job.scenario, job.seed)).to_pandas()
+        reference = pd.DataFrame(trial_lane_changes(log, job.settings.road.model_dump()))
+        assert len(memory) == len(reference) > 0
+        assert list(memory["states"]) == list(reference["states"])
+        assert list(memory["to_lane"]) == list(reference["to_lane"])
+        numbers = ["t_cross", "duration_s", "peak_lateral_speed", "followed", "switch_s"]
+        pd.testing.assert_frame_equal(memory[numbers], reference[numbers], rtol=1e-12, atol=1e-12)

@@ -167,7 +167,8 @@ def change_end(settled, quiet, crossings, ie, limit):
 
 @jit
 def lane_changes(t, q, th, th_dot, dt, marker, p, ints):
-    """Lane-change regions ``(starts, stops, directions, excursions)`` of ``analysis.segment``.
+    """Lane-change regions ``(starts, stops, directions, lane, excursions, crossings)`` of
+    ``analysis.segment``; ``crossings`` holds the sample of each region's marker crossing.
 
     ``p``: lane entry, start speed, angle band, settle rate, filter (sos, zi, pad) on q;
     ``ints``: settle hold, max lead, max settle [samples], settle_angle (0/1).
@@ -187,6 +188,7 @@ def lane_changes(t, q, th, th_dot, dt, marker, p, ints):
     entries = np.flatnonzero(lane[1:] != lane[:-1]) + 1
     starts, stops = np.empty(entries.size, np.int64), np.empty(entries.size, np.int64)
     dirs, used = np.empty(entries.size, np.int64), np.zeros(crossings.size, np.bool_)
+    cross = np.empty(entries.size, np.int64)
     m, prev_stop = 0, 0
     for ie in entries:
         d = 1 if lane[ie] == 1 else -1
@@ -199,10 +201,10 @@ def lane_changes(t, q, th, th_dot, dt, marker, p, ints):
         turning = _ONSET_FRACTION * settle_rate
         i0 = change_start(q_dot, th, th_dot, th_ref, ic, lo, d, ydot_start, band, turning)
         i1, _ = change_end(settled, quiet, crossings, ie, ie + settle)
-        starts[m], stops[m], dirs[m] = i0, min(max(i1, ic + 1), n), d
+        starts[m], stops[m], dirs[m], cross[m] = i0, min(max(i1, ic + 1), n), d, ic
         prev_stop = stops[m]
         m += 1
-    return starts[:m], stops[:m], dirs[:m], lane, crossings.size - used.sum()
+    return starts[:m], stops[:m], dirs[:m], lane, crossings.size - used.sum(), cross[:m]
 
 
 @jit
@@ -351,12 +353,13 @@ def _t_end(t, i, dt):
 
 @jit
 def score(cols, dt, sign, w, seg_p, seg_ints, th_f, metric_p):
-    """Segment the trial and compute its metrics: (metrics but the counts, lane changes, excursions)."""
+    """Segment the trial and compute its metrics: (metrics but the counts, excursions, and the
+    lane-change regions as ``(starts, stops, directions, crossings)``)."""
     t, y, theta = cols[0], cols[1], cols[2]
     th_f_road = lowpass(theta, th_f[0], th_f[1], th_f[2])
     th_dot_f = gradient(th_f_road, dt)
     q = sign * y
-    starts, stops, dirs, lane, excursions = lane_changes(
+    starts, stops, dirs, lane, excursions, cross = lane_changes(
         t, q, sign * th_f_road, sign * th_dot_f, dt, 0.5 * w, seg_p, seg_ints
     )
     lc = np.zeros(t.size, np.bool_)
@@ -364,7 +367,7 @@ def score(cols, dt, sign, w, seg_p, seg_ints, th_f, metric_p):
         lc[starts[j] : stops[j]] = True
     straight = (lane == 0) & ~lc
     values = region_metrics(cols, lc, straight, starts, stops, dirs, th_dot_f, dt, sign, w, metric_p)
-    return values, starts.size, excursions
+    return values, excursions, (starts, stops, dirs, cross)
 
 
 def _steps(seconds: float, dt: float) -> int:
@@ -372,8 +375,9 @@ def _steps(seconds: float, dt: float) -> int:
     return max(1, int(round(seconds / dt)))
 
 
-def compiled_metrics(cols: dict, dt: float, geom: LaneGeometry, params: MetricParams) -> dict:
-    """Every metric of one trial, as :func:`coopsteer.analysis.metrics.array_metrics` gives it.
+def compiled_metrics(cols: dict, dt: float, geom: LaneGeometry, params: MetricParams) -> tuple[dict, tuple]:
+    """Every metric of one trial, as :func:`coopsteer.analysis.metrics.array_metrics` gives it,
+    and its lane-change regions.
 
     Parameters
     ----------
@@ -391,9 +395,13 @@ def compiled_metrics(cols: dict, dt: float, geom: LaneGeometry, params: MetricPa
 
     Returns
     -------
-    dict
+    metrics : dict
         The metrics in :data:`METRIC_UNITS` order; an optional column holding NaN leaves the
         metrics that need it NaN.
+    regions : tuple of numpy.ndarray
+        ``(starts, stops, directions, crossings)`` of the lane-change regions, as
+        :func:`coopsteer.analysis.segment.segment` finds them (samples ``[start, stop)``,
+        direction +1 into the overtaking lane, the sample of each marker crossing).
     """
     s, fs = params.segment, 1.0 / dt
     check_entry(geom, s)
@@ -422,10 +430,10 @@ def compiled_metrics(cols: dict, dt: float, geom: LaneGeometry, params: MetricPa
     th_f = filter_design(s.filter_order, s.filter_cutoff_hz, fs)
     absent = np.full(cols["t"].size, np.nan)
     columns = tuple(cols.get(name, absent) for name in order)
-    values, n_lc, excursions = score(
+    values, excursions, regions = score(
         columns, float(dt), geom.sign, geom.lane_width_m, seg_p, seg_ints, th_f, metric_p
     )
     names = [m for m in METRIC_UNITS if m not in _COUNTS]
     row = {name: float(v) for name, v in zip(names, values, strict=True)}
-    row |= {"n_lane_changes": int(n_lc), "n_marker_excursions": int(excursions)}
-    return {name: row[name] for name in METRIC_UNITS}
+    row |= {"n_lane_changes": int(regions[0].size), "n_marker_excursions": int(excursions)}
+    return {name: row[name] for name in METRIC_UNITS}, regions

@@ -25,7 +25,6 @@ The method, documented in ``docs/calibration.md`` and run by ``coopsteer calibra
 
 from __future__ import annotations
 
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -156,17 +155,16 @@ def loss_terms(table: pd.DataFrame, claims: pd.DataFrame) -> dict:
 
 
 def evaluate(settings: Settings, n: int, seed: int, folder: Path, workers: int = 1) -> Evaluation:
-    """Simulate Scenario A for ``n`` participants into ``folder`` (logs removed after scoring) and score.
+    """Simulate Scenario A for ``n`` participants into ``folder`` (no logs kept) and score.
 
-    ``folder`` keeps ``manifest.json``, ``metrics.csv``, ``lane_changes.csv`` and ``claims.csv``.
+    Every trial is scored in memory, its lane changes too (``metrics.parquet``); ``folder``
+    keeps ``manifest.json``, ``metrics.csv``, ``lane_changes.csv`` and ``claims.csv``.
     """
-    # every log is kept until scored: the status sequences and switch times come from all of them
-    run_study(folder, StudyPlan(settings, ("A",), n, seed), progress=False, workers=workers, logs="all")
+    run_study(folder, StudyPlan(settings, ("A",), n, seed), progress=False, workers=workers, logs="none")
     per_trial = pd.read_parquet(folder / "metrics.parquet")
-    per_trial.to_csv(folder / "metrics.csv", index=False)
     events = lane_change_table(folder, per_trial[per_trial["condition"] != "none"])
+    per_trial.drop(columns="lane_changes").to_csv(folder / "metrics.csv", index=False)
     events.to_csv(folder / "lane_changes.csv", index=False)
-    shutil.rmtree(folder / "logs")  # about 1.5 MB a trial; the scores above are what is kept
     return score_folder(folder, seed)
 
 

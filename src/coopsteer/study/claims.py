@@ -262,8 +262,11 @@ def study_trials(folder: Path, scenario: str = "A") -> tuple[pd.DataFrame, dict]
     if not folder.is_dir():
         raise UserError(f"{folder} is not a folder; give a study folder (coopsteer study --out DIR)")
     manifest = read_manifest(folder) or {}
-    path = folder / "metrics.csv"
-    per_trial = pd.read_csv(path) if path.is_file() else score_logs(folder)[0]
+    parquet, csv = folder / "metrics.parquet", folder / "metrics.csv"  # the parquet has the lane changes
+    if parquet.is_file():
+        per_trial = pd.read_parquet(parquet)
+    else:
+        per_trial = pd.read_csv(csv) if csv.is_file() else score_logs(folder)[0]
     per_trial = per_trial[per_trial["scenario"].astype(str) == scenario]
     if per_trial.empty:
         raise UserError(f"{folder} holds no Scenario {scenario} trials; run the study with that scenario")

@@ -1,7 +1,8 @@
 """One row per lane change of a study: what the driver did and what the assist did with it.
 
-:func:`lane_change_table` reads a study folder's logs and, for every lane change the study's
-segmentation finds (``coopsteer.analysis.segment``), records
+:func:`lane_change_table` takes them from a study's ``metrics.parquet`` (scored in memory in
+the worker, :func:`compiled_lane_changes`) or reads them from its logs: for every lane change the
+study's segmentation finds (``coopsteer.analysis.segment``), records
 
 * ``peak_lateral_speed`` [m/s]: the largest lateral CG speed in the region, the driver's
   briskness in that lane change;
@@ -18,6 +19,7 @@ Claims (:mod:`coopsteer.study.claims`) and robustness (:mod:`coopsteer.study.rob
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +28,7 @@ import pandas as pd
 from coopsteer.analysis import segment
 from coopsteer.analysis._validate import lane_geometry
 from coopsteer.analysis.metrics import target_lane
+from coopsteer.analysis.segment import _crossing_time, _t_at
 from coopsteer.codes import Status
 from coopsteer.config import road_of
 from coopsteer.errors import UserError
@@ -74,6 +77,35 @@ def _switch_time(target: np.ndarray, t: np.ndarray, a: int, b: int, entered: int
     return float(t[into[0]] - t_cross) if into.size else float("nan")
 
 
+def region_rows(t, ydot, y_d, state, regions, geom) -> list[dict]:
+    """The lane-change rows of one trial from its arrays and its regions.
+
+    ``regions`` are ``(i_start, i_stop, to_lane, t_cross, duration_s)`` per lane change;
+    ``y_d`` or ``state`` may be None (no assist target or status logged).
+    """
+    dt = float(np.median(np.diff(t)))
+    target = target_lane(y_d, geom) if y_d is not None and np.isfinite(y_d).all() else None
+    tail = int(round(STATUS_TAIL_S / dt))
+    rows = []
+    for k, (a, b, to_lane, t_cross, duration) in enumerate(regions):
+        entered = 0 if to_lane == "travel" else 1
+        row = {
+            "index": k,
+            "to_lane": to_lane,
+            "t_cross": t_cross,
+            "duration_s": duration,
+            "peak_lateral_speed": float(np.max(np.abs(ydot[a:b]))),
+            "followed": np.nan,
+            "switch_s": np.nan,
+            "states": status_sequence(state[a : b + tail], dt) if state is not None else "",
+        }
+        if target is not None:
+            row["followed"] = float(target[a] == 1 - entered and target[b - 1] == entered)
+            row["switch_s"] = _switch_time(target, t, a, b, entered, t_cross)
+        rows.append(row)
+    return rows
+
+
 def trial_lane_changes(frame: pd.DataFrame, road: dict) -> list[dict]:
     """The lane-change rows (without the trial's scenario/participant/condition) of one trial log."""
     width, side = road_of({"settings": {"road": road}})
@@ -82,36 +114,35 @@ def trial_lane_changes(frame: pd.DataFrame, road: dict) -> list[dict]:
     t = frame["t"].to_numpy()
     dt = float(np.median(np.diff(t)))
     ydot = frame["ydot"].to_numpy() if "ydot" in frame else np.gradient(frame["y"].to_numpy(), dt)
+    regions = [(lc.i_start, lc.i_stop, lc.to_lane, lc.t_cross, lc.duration_s) for lc in seg.lane_changes]
     y_d = frame["y_d"].to_numpy() if "y_d" in frame else None
-    has_target = y_d is not None and np.isfinite(y_d).all()
-    target = target_lane(y_d, geom) if has_target else None
     state = frame["state"].to_numpy() if "state" in frame else None
-    tail = int(round(STATUS_TAIL_S / dt))
-    rows = []
-    for k, lc in enumerate(seg.lane_changes):
-        a, b = lc.i_start, lc.i_stop
-        entered = 0 if lc.to_lane == "travel" else 1
-        row = {
-            "index": k,
-            "to_lane": lc.to_lane,
-            "t_cross": lc.t_cross,
-            "duration_s": lc.duration_s,
-            "peak_lateral_speed": float(np.max(np.abs(ydot[a:b]))),
-            "followed": np.nan,
-            "switch_s": np.nan,
-            "states": status_sequence(state[a : b + tail], dt) if state is not None else "",
-        }
-        if target is not None:
-            row["followed"] = float(target[a] == 1 - entered and target[b - 1] == entered)
-            row["switch_s"] = _switch_time(target, t, a, b, entered, lc.t_cross)
-        rows.append(row)
-    return rows
+    return region_rows(t, ydot, y_d, state, regions, geom)
+
+
+def compiled_lane_changes(cols: dict, dt: float, geom, regions: tuple) -> list[dict]:
+    """The lane-change rows of a simulated trial from its in-memory columns and the regions of
+    :func:`coopsteer.analysis.compiled.compiled_metrics` — the rows :func:`trial_lane_changes`
+    gives from the same trial's log."""
+    t, q = cols["t"], geom.sign * cols["y"]
+    spans = [
+        (
+            int(a),
+            int(b),
+            "overtaking" if d == 1 else "travel",
+            _crossing_time(t, q, int(ic), geom.marker_q_m, dt),
+            _t_at(t, int(b), dt) - float(t[a]),
+        )
+        for a, b, d, ic in zip(*regions, strict=True)
+    ]
+    return region_rows(t, cols["ydot"], cols.get("y_d"), cols.get("state"), spans, geom)
 
 
 def lane_change_table(
     folder: str | Path, per_trial: pd.DataFrame, frames: dict | None = None, road: dict | None = None
 ) -> pd.DataFrame:
-    """One row per lane change of the trials in ``per_trial`` (its ``log`` column names each log).
+    """One row per lane change of the trials in ``per_trial``: from its ``lane_changes`` column
+    where the study scored them in memory, else from the log its ``log`` column names.
 
     ``per_trial`` is the study's ``metrics.csv`` (or :func:`coopsteer.study.report.score_logs`);
     its ``log`` paths are relative to ``folder``. A caller that has read the logs already passes
@@ -122,6 +153,11 @@ def lane_change_table(
     rows = []
     for trial in per_trial.itertuples(index=False):
         key = (trial.scenario, trial.participant, trial.condition)
+        keys = dict(zip(("scenario", "participant", "condition"), key, strict=True))
+        scored = getattr(trial, "lane_changes", "")
+        if isinstance(scored, str) and scored:  # scored in memory while the study ran
+            rows += [keys | row for row in json.loads(scored)]
+            continue
         if frames is not None and key in frames:
             frame, trial_road = frames[key], road or {}
         else:
@@ -132,6 +168,5 @@ def lane_change_table(
                 )
             frame, meta = read_parquet(folder / trial.log, READ_COLUMNS)
             trial_road = meta.get("settings", {}).get("road", {})
-        keys = dict(zip(("scenario", "participant", "condition"), key, strict=True))
         rows += [keys | row for row in trial_lane_changes(frame, trial_road)]
     return pd.DataFrame(rows, columns=LANE_CHANGE_COLUMNS)

@@ -239,7 +239,7 @@ def build_outputs(folder: str | Path) -> Path:
     folder = Path(folder)
     manifest = read_manifest(folder) or {}
     per_trial, logs = study_rows(folder)
-    _write_csv(folder / METRICS_CSV, per_trial)
+    _write_csv(folder / METRICS_CSV, per_trial.drop(columns="lane_changes", errors="ignore"))
     extra = [m for m in METRIC_UNITS if m not in PAPER_METRICS and m in per_trial.columns]
     table = table2(per_trial, list(PAPER_METRICS) + extra, METRIC_UNITS)
     _write_csv(folder / TABLE2_CSV, table)
@@ -311,8 +311,9 @@ def findings(
         The robustness figure with its caption.
     """
     total = len(per_trial)
-    if "log" in per_trial.columns:  # the findings read logs: those the study kept (--logs)
-        per_trial = per_trial[per_trial["log"].fillna("") != ""]
+    scored = per_trial["lane_changes"].fillna("") != "" if "lane_changes" in per_trial else False
+    if "log" in per_trial.columns:  # rows not scored in memory read the logs the study kept (--logs)
+        per_trial = per_trial[scored | (per_trial["log"].fillna("") != "")]
     if per_trial.empty:
         note = "<p>Robustness and the paper's findings are not shown: they read the trials' logs, "
         return [note + "and this study kept none (<code>--logs none</code>).</p>"], []

@@ -23,6 +23,7 @@ arrive changes, which is why every row comes with its job's index.
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -45,6 +46,7 @@ from coopsteer.driver.population import Participant
 from coopsteer.errors import UserError
 from coopsteer.scenario.traffic import Scenario
 from coopsteer.sim.run import Trial, TrialResult, run_trial
+from coopsteer.study.lane_changes import compiled_lane_changes
 
 #: Up to this many trials run in this process unless ``workers`` asks for more.
 IN_PROCESS_UP_TO = 48
@@ -102,19 +104,25 @@ def trial_row(job: TrialJob, result: TrialResult) -> dict:
     call (:func:`coopsteer.analysis.compiled.compiled_metrics`, equal to the reference
     :func:`coopsteer.analysis.metrics.array_metrics`); a log that the checks of
     :func:`coopsteer.analysis.metrics.trial_metrics` could refuse (fewer than two rows, a
-    non-finite required value) goes through them, so it gets their message.
+    non-finite required value) goes through them, so it gets their message. ``lane_changes``
+    holds the trial's lane-change rows (:func:`coopsteer.study.lane_changes.compiled_lane_changes`)
+    as JSON, so the lane-change findings need no log; empty when they come from the log.
     """
     road = job.settings.road
     geometry = lane_geometry(road.lane_width_m, road.traffic_side)
     cols = {name: result.log[name] for name in SCORED_COLUMNS}
     t = cols["t"]
+    events = ""
     if t.size >= 2 and all(np.isfinite(cols[name]).all() for name in REQUIRED_COLUMNS):
-        scores = compiled_metrics(cols, float((t[-1] - t[0]) / (t.size - 1)), geometry, METRIC_PARAMS)
+        dt = float((t[-1] - t[0]) / (t.size - 1))
+        scores, regions = compiled_metrics(cols, dt, geometry, METRIC_PARAMS)
+        events = json.dumps(compiled_lane_changes(cols, dt, geometry, regions))
     else:
         scores = trial_metrics(pd.DataFrame(cols), geometry, METRIC_PARAMS)
     return {
         **job.labels,
         **scores,
+        "lane_changes": events,
         "completed": result.meta["completed"],
         "collision_samples": result.meta["collisions"],
     }

@@ -162,16 +162,17 @@ def driver_decide(s, p, delay, noise):
     j = min(sd.tick, noise.shape[0] - 1)
     sd.wander_raw, sd.wander = smooth_wander(sd.wander_raw, sd.wander, pd.wander_a, pd.wander_b, noise[j, 0])
     sd.noise_held = ou_step(sd.noise_held, pd.noise_a, pd.noise_b, noise[j, 1])
-    sd.y_ref = lane_center(sd.lane, pr.lane_width_m, pr.side) + pd.offset_m
+    center = lane_center(sd.lane, pr.lane_width_m, pr.side)
+    sd.y_ref = center + pd.offset_m
     tolerance = pd.tolerance_m * (1.0 - sd.cocontraction)
     if sd.mode == Maneuver.KEEP:
         tolerance = boundary_tolerance(
-            tolerance, y_seen, ydot_seen, sd.y_ref - pd.offset_m, 0.5 * pr.lane_width_m, pd.boundary_tlc_s
+            tolerance, y_seen, ydot_seen, center, 0.5 * pr.lane_width_m, pd.boundary_tlc_s
         )
     sd.cap_first, sd.speed_cap = ease(sd.cap_first, sd.speed_cap, pd.lc_speed_mps, pd.ease_factor)
     y_now = y_seen + ydot_seen * pd.lead_s  # where the car is now, as the driver predicts it
     room = max(0.0, 0.5 * (pr.lane_width_m - p.scenario.vehicle_width_m))  # wheels inside the lane
-    y_aim = lane_center(sd.lane, pr.lane_width_m, pr.side) + min(max(pd.offset_m + sd.wander, -room), room)
+    y_aim = center + min(max(pd.offset_m + sd.wander, -room), room)
     v_want = wanted_speed(y_aim, y_now, pd.preview_s, sd.speed_cap)
     e_prev = satisficed(pd.preview_s * (v_want - ydot_seen), tolerance)
     sd.fb_int = integrate_error(sd.fb_int, e_prev, pd.integral_s, pd.dt_s, pd.integral_bound_m)

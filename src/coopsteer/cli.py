@@ -218,26 +218,36 @@ def study(
 ):
     """Run the virtual user study and write its folder: logs, metrics, Table 2, figures, report."""
     from coopsteer.results import check_folder
-    from coopsteer.study.conduct import StudyPlan, conduct_study, extend_plan
+    from coopsteer.study.figures import Drawing
 
     check_folder(out)
-    if add_participants is not None:
-        given = [n for n in ("participants", "seed", "scenarios", "conditions", "config") if _given(ctx, n)]
-        if given:
-            raise UserError(
-                f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
+    # the drawing processes are forked first, so that they import matplotlib on the second core
+    # while this process imports the simulation and the statistics
+    with Drawing() as drawing:
+        from coopsteer.study.conduct import StudyPlan, conduct_study, extend_plan
+
+        if add_participants is not None:
+            given = [
+                n for n in ("participants", "seed", "scenarios", "conditions", "config") if _given(ctx, n)
+            ]
+            if given:
+                raise UserError(
+                    f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
+                )
+            plan = extend_plan(out, add_participants)
+        else:
+            at_least_one(participants=participants)
+            plan = StudyPlan(
+                settings_from(config),
+                scenario_list(scenarios),
+                participants,
+                seed,
+                condition_list(conditions),
             )
-        plan = extend_plan(out, add_participants)
-    else:
-        at_least_one(participants=participants)
-        plan = StudyPlan(
-            settings_from(config), scenario_list(scenarios), participants, seed, condition_list(conditions)
-        )
-    with _one_line_warnings():
-        workers = _confirm_cost(plan, logs, workers, scheduler, yes)
-        summary = conduct_study(
-            out, plan, workers=workers, scheduler=scheduler, logs=logs, extending=add_participants is not None
-        )
+        with _one_line_warnings():
+            workers = _confirm_cost(plan, logs, workers, scheduler, yes)
+            options = {"workers": workers, "scheduler": scheduler, "logs": logs, "drawing": drawing}
+            summary = conduct_study(out, plan, extending=add_participants is not None, **options)
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
         f"done). Report: {summary['report'].resolve()}"

@@ -9,7 +9,7 @@ import pytest
 from markdown_it import MarkdownIt
 
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, repeated_measures
-from coopsteer.study.report_html import stats_html, table2_html
+from coopsteer.study.report_html import SHOWN_ROWS, frame_html, stats_html, table2_html
 from coopsteer.study.table import table2, table2_markdown
 
 CONDITIONS = ["tlc", "none", "fixed_low", "gain_tuned"]  # one the codes do not know, out of order
@@ -163,3 +163,14 @@ def test_the_conflict_table_leaves_the_target_of_no_system_blank():
     out = without_target_of_none(rows)
     assert np.isnan(out.loc[0, "target_followed"]) and list(out["target_followed"][1:]) == [0.5, 1.0]
     assert list(out["sdlp"]) == [0.2, 0.1, 0.1] and rows.loc[0, "target_followed"] == 1.0
+
+
+def test_a_long_table_shows_its_first_rows_and_names_the_file_that_holds_them_all():
+    rows = pd.DataFrame({"trial": np.arange(SHOWN_ROWS + 7), "x": np.linspace(0, 1, SHOWN_ROWS + 7)})
+    long, whole = frame_html(rows, "metrics.csv"), frame_html(rows)
+    shown = parse(long).tables[0]
+    assert len(shown) == SHOWN_ROWS + 1  # the heading and the first rows, in order
+    assert [r[0] for r in shown[1:4]] == ["0", "1", "2"]
+    assert f"first {SHOWN_ROWS} of {SHOWN_ROWS + 7} rows" in long and "<code>metrics.csv</code>" in long
+    assert len(parse(whole).tables[0]) == SHOWN_ROWS + 8 and "metrics.csv" not in whole
+    assert frame_html(rows.head(SHOWN_ROWS), "metrics.csv") == frame_html(rows.head(SHOWN_ROWS))

@@ -36,6 +36,17 @@ def test_two_local_workers_give_the_rows_of_one_process_and_leave_no_scratch(tmp
     assert list(scratch.iterdir()) == []  # the workers' scratch space went with the cluster
 
 
+def test_local_workers_keep_the_adaptive_malloc_of_this_process(monkeypatch):
+    """dask would start them with MALLOC_TRIM_THRESHOLD_ set, which slows every trial's buffers."""
+    import os
+
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    with Runner(100, workers=2) as cluster:
+        seen = cluster.client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert len(seen) == 2 and set(seen.values()) == {None}
+    assert "MALLOC_TRIM_THRESHOLD_" not in os.environ  # nor set here by the nannies
+
+
 def test_a_job_with_a_log_path_writes_its_log(tmp_path):
     from coopsteer.sim.log import read_parquet
 

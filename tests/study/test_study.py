@@ -102,6 +102,17 @@ def test_a_killed_study_resumes_without_redoing_finished_trials(tmp_path, monkey
     assert {n: (out / "logs" / n).stat().st_mtime_ns for n in done} == stamps
 
 
+def test_a_finished_study_run_again_starts_no_workers(tmp_path, monkeypatch):
+    out = tmp_path / "s"
+    run_study(out, PLAN, progress=False, workers=1)
+
+    def no_cluster(*args):
+        raise AssertionError("a LocalCluster was started for a study with nothing left to run")
+
+    monkeypatch.setattr(runner, "_local", no_cluster)
+    assert run_study(out, PLAN, progress=False, workers=2)["skipped"] == 6
+
+
 def test_an_interrupted_write_leaves_no_file(tmp_path, monkeypatch):
     import pyarrow.parquet as pq
 

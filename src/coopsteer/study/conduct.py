@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import re
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -40,7 +41,7 @@ from coopsteer.results import (
 from coopsteer.scenario.traffic import Scenario, load_scenario
 from coopsteer.sim.run import Trial, TrialResult, run_trial
 from coopsteer.study.design import TrialSpec, design, log_name
-from coopsteer.study.runner import Runner, TrialJob, resolve_workers, track
+from coopsteer.study.runner import Runner, TrialJob, track
 
 METRICS = "metrics.parquet"
 
@@ -512,7 +513,8 @@ def run_study(
     store = MetricsStore.load(out)
     todo = [s for s in specs if not cells.done(s, store)]
     todo.sort(key=lambda s: s.participant_index >= SHOWN_PARTICIPANTS)  # rows do not depend on the order
-    with Runner(len(todo), workers, scheduler) as runner:
+    # a study with nothing left to run starts no local workers (a scheduler is still reached)
+    with Runner(len(todo), workers if todo else 1, scheduler) as runner:
         manifest = prepare_folder(out, plan, extending)
         manifest["logs"] = logs
         manifest["design"] = [spec.__dict__ | {"log": spec.log_name} for spec in specs]
@@ -647,6 +649,7 @@ def conduct_study(
     progress: bool = True,
     logs: str | None = None,
     extending: bool = False,
+    drawing=None,
 ) -> dict:
     """Run the study into ``out`` and write its outputs (``coopsteer study``).
 
@@ -666,6 +669,10 @@ def conduct_study(
         Which logs to keep (:data:`LOG_POLICIES`).
     extending : bool
         Grow the study in ``out`` to ``plan`` (see :func:`extend_plan`).
+    drawing : Drawing, optional
+        Where the figures are drawn (:class:`coopsteer.study.figures.Drawing`; default: two
+        processes forked now, before any worker or thread starts, which import matplotlib while
+        the trials run and draw the figures beside the rest of the outputs).
 
     Returns
     -------
@@ -675,10 +682,7 @@ def conduct_study(
     from coopsteer.study.figures import Drawing
     from coopsteer.study.report import build_outputs, early_time_courses
 
-    # a study run in this process draws its figures in two more (started now, they import while
-    # the trials run); one on worker processes draws them here, after its trials
-    in_process = scheduler is None and resolve_workers(len(plan.specs()), workers, None) == 1
-    with Drawing(parallel=in_process) as drawing:
+    with nullcontext(drawing) if drawing is not None else Drawing() as drawing:
         shown = {p.id for p in plan.people[:SHOWN_PARTICIPANTS]}
         road = {"settings": {"road": plan.settings.road.model_dump(mode="json")}}
         courses = early_time_courses(Path(out), shown, list(plan.conditions), road, drawing)

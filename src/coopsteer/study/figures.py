@@ -33,7 +33,12 @@ PROCESSES = 2
 
 
 def _start() -> None:
-    """Import what drawing needs (in the drawing process, while the study goes on)."""
+    """Import what drawing needs (in the drawing process, while the study goes on): pyplot, the
+    Parquet reader of Figs. 5-6 and the robustness figure's module."""
+    import pyarrow.parquet  # noqa: F401
+
+    import coopsteer.study.robustness  # noqa: F401
+
     pyplot()
 
 

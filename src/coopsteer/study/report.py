@@ -34,7 +34,7 @@ from coopsteer.study.figures import Drawing, bar_chart, time_course
 from coopsteer.study.labels import condition_label, metric_label, ordered_conditions
 from coopsteer.study.lane_changes import lane_change_table
 from coopsteer.study.report_html import Figure, frame_html, table2_html, write_report
-from coopsteer.study.robustness import write_robustness
+from coopsteer.study.robustness import BY_DRIVER_CSV, write_robustness
 from coopsteer.study.table import paper_scenario_a, table2, table2_markdown
 
 #: Paper figure number of each bar chart (Figs. 7-11) and of the time courses (Figs. 5-6).
@@ -406,7 +406,7 @@ def findings(
             "<code>--logs all</code> for all of them.</p>"
         )
     parts.append(frame_html(followed))
-    parts += ["<h3>Per driver</h3>", frame_html(drivers)]
+    parts += ["<h3>Per driver</h3>", frame_html(drivers, BY_DRIVER_CSV)]
     if (per_trial["scenario"] == "A").any():
         claims = check_claims(folder, events)
         parts += ["<h2>The paper's Scenario A findings</h2>", frame_html(claims.drop(columns="rule"))]

@@ -19,7 +19,7 @@ import pandas as pd
 
 from coopsteer.analysis import PAPER_METRICS
 from coopsteer.config import changed_settings
-from coopsteer.results import REPORT, write_text_atomic
+from coopsteer.results import METRICS_CSV, REPORT, write_text_atomic
 from coopsteer.study.figures import significance_mark
 from coopsteer.study.labels import condition_label, metric_label, ordered_conditions
 from coopsteer.study.table import mean_sd, paper_scenario_a
@@ -246,20 +246,34 @@ def stats_html(stats: pd.DataFrame, conditions: list[str]) -> str:
     return "".join(rows) + "</table>"
 
 
-def frame_html(frame: pd.DataFrame) -> str:
+#: Rows of a per-trial or per-driver table the report shows; a larger study's tables are in their
+#: CSV files whole (a 1,000-participant study's 6,000 trial rows made a 16 MB page).
+SHOWN_ROWS = 300
+
+
+def frame_html(frame: pd.DataFrame, source: str | None = None) -> str:
     """Render a table of results as HTML: numbers to four significant digits, missing values as ``–``.
 
     Parameters
     ----------
     frame : pandas.DataFrame
         The table.
+    source : str, optional
+        The CSV file that holds the whole table: given, at most :data:`SHOWN_ROWS` rows are
+        shown, with a line saying how many there are and where.
 
     Returns
     -------
     str
         An HTML table.
     """
-    return frame.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, na_rep="–", classes="df")
+    more = ""
+    if source is not None and len(frame) > SHOWN_ROWS:
+        where = f"all are in <code>{_e(source)}</code>"
+        more = f"<p class='note'>The first {SHOWN_ROWS} of {len(frame):,} rows; {where}.</p>"
+        frame = frame.head(SHOWN_ROWS)
+    html = frame.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, na_rep="–", classes="df")
+    return html + more
 
 
 def _figure(fig: Figure, number: int) -> str:
@@ -363,7 +377,7 @@ def write_report(
         *_settings(manifest),
         *_provenance(manifest),
         "<h2>Every trial</h2><details><summary>one row per trial (also in metrics.csv)</summary>",
-        frame_html(per_trial),
+        frame_html(per_trial, METRICS_CSV),
         "</details></body></html>",
     ]
     if drawn is not None:

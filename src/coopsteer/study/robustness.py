@@ -28,6 +28,10 @@ from coopsteer.study.labels import condition_color, condition_label
 ASSISTED = ("gain_tuned", "tlc")
 
 
+#: The per-driver table of :func:`write_robustness`.
+BY_DRIVER_CSV = "followed_by_driver.csv"
+
+
 def followed_by_condition(events: pd.DataFrame) -> pd.DataFrame:
     """Scenario x condition: lane changes, how many the target followed, and the share."""
     rows = []
@@ -104,7 +108,7 @@ def write_robustness(
     by_condition = followed_by_condition(events)
     drivers = followed_by_driver(events)
     by_condition.to_csv(folder / "robustness.csv", index=False)
-    drivers.to_csv(folder / "followed_by_driver.csv", index=False)
+    drivers.to_csv(folder / BY_DRIVER_CSV, index=False)
     (folder / "figures").mkdir(exist_ok=True)
     figure = folder / "figures" / "robustness.png"
     (draw or (lambda function, *args: function(*args)))(plot_followed_by_briskness, drivers, figure)

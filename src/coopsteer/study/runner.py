@@ -62,12 +62,15 @@ CONNECT_TIMEOUT_S = 3
 #: second instead of ten times a second, and the event loops' health check ("tick", which only
 #: warns of a loop blocked for seconds) every 0.5 s instead of 20 ms: on compute-bound workers
 #: they cost CPU in proportion to the wall time (the tick alone: an idle two-worker cluster used
-#: 2.1 s of CPU in 20 s with it at 20 ms, 0.5 s at 0.5 s).
+#: 2.1 s of CPU in 20 s with it at 20 ms, 0.5 s at 0.5 s). dask also starts its workers with
+#: ``MALLOC_TRIM_THRESHOLD_`` set, which turns off glibc's adaptive mmap threshold: every trial's
+#: buffers of several MB then come from fresh pages (the simulation ran 2-3 % slower with it).
 QUIET_DASK = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.tick.interval": "500ms",
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
 
 

@@ -497,7 +497,7 @@ def calibrate(
         result = cal.evaluate(settings, participants, seed, out / "score", workers)
     else:
         plan = cal.CalibrationPlan(settings, tuple(param or cal.CALIBRATED), participants, seed, span)
-        study = cal.calibrate(out, plan, budget, workers)
+        study = cal.calibrate(out, plan, budget, workers, progress=True)
         best = study.best_trial
         typer.echo(
             f"best of {len(study.trials)} evaluations (#{best.number}): "

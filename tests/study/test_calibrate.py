@@ -1,5 +1,7 @@
 """Calibration on Optuna: the loss, the search space, resuming, and what it refuses."""
 
+from contextlib import contextmanager
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -53,14 +55,27 @@ def test_parameters_means_sds_and_plant_settings():
         cal.check_parameters(s, ["driver.sd"])
 
 
-def test_a_search_is_stored_resumed_and_written(tmp_path):
+def test_a_search_is_stored_resumed_and_written(tmp_path, monkeypatch):
     plan = cal.CalibrationPlan(Settings(), ("driver.wander_m",), participants=2, seed=4)
     study = cal.calibrate(tmp_path / "c", plan, budget=1)
     assert len(study.trials) == 1
     assert study.trials[0].params["driver.wander_m"] == Settings().driver.wander_m.mean  # settings first
     assert not any((tmp_path / "c" / "candidates" / "0000").glob("logs/*.parquet"))  # scored in memory
-    study = cal.calibrate(tmp_path / "c", plan, budget=1)  # resumed from the folder's journal
+    shown = []
+
+    @contextmanager
+    def bar(total, description, enabled):
+        shown.append((total, description, enabled))
+        yield shown.append
+
+    monkeypatch.setattr(cal, "progress_bar", bar)
+    study = cal.calibrate(tmp_path / "c", plan, budget=1, progress=True)  # resumed from the journal
     assert len(study.trials) == 2
+    best = min(t.value for t in study.trials)
+    assert shown == [
+        (1, "calibrating", True),
+        f"candidate 1: loss {study.trials[1].value:.3g}, best {best:.3g}",
+    ]
     assert {"means", "spreads", "claims", "timing"} <= set(study.trials[1].user_attrs)
     history = pd.read_csv(tmp_path / "c" / "history.csv")
     assert len(history) == 2 and (tmp_path / "c" / "history.png").stat().st_size > 1000

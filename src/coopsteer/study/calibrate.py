@@ -38,6 +38,7 @@ from coopsteer.results import read_manifest, same_study, write_json_atomic
 from coopsteer.study.claims import CLAIMS, TIMING_TOLERANCE_S, evaluate_claims, wide
 from coopsteer.study.conduct import StudyPlan, run_study
 from coopsteer.study.lane_changes import lane_change_table
+from coopsteer.study.runner import progress_bar
 from coopsteer.study.table import paper_scenario_a, table2
 
 #: The parameters searched when none are named: lane-change briskness, motor noise, lane wander
@@ -233,8 +234,12 @@ def open_study(out: Path, seed: int):
     )
 
 
-def calibrate(out: str | Path, plan: CalibrationPlan, budget: int, workers: int = 1, log=None):
-    """Add ``budget`` Optuna trials to the calibration in ``out``; return the study (resumable)."""
+def calibrate(out: str | Path, plan: CalibrationPlan, budget: int, workers: int = 1, progress: bool = False):
+    """Add ``budget`` Optuna trials to the calibration in ``out``; return the study (resumable).
+
+    With ``progress``, a bar with ETA counts the candidates and shows the last one's loss and
+    the best so far.
+    """
     if budget < 1:
         raise ConfigError(f"--budget {budget}: give 1 or more evaluations (or --score to score the settings)")
     out = Path(out)
@@ -250,11 +255,14 @@ def calibrate(out: str | Path, plan: CalibrationPlan, budget: int, workers: int 
         result = evaluate(with_values(plan.settings, values), plan.participants, plan.seed, folder, workers)
         for key, value in result.terms.items():
             trial.set_user_attr(key, value)
-        if log is not None:
-            log(trial.number, values, result)
         return result.loss
 
-    study.optimize(objective, n_trials=budget)
+    with progress_bar(budget, description="calibrating", enabled=progress) as advance:
+
+        def shown(study, trial) -> None:
+            advance(f"candidate {trial.number}: loss {trial.value:.3g}, best {study.best_value:.3g}")
+
+        study.optimize(objective, n_trials=budget, callbacks=[shown])
     write_history(out, study, plan)
     return study
 

@@ -377,11 +377,15 @@ def run_trials(
         yield from runner.map(jobs, chunk)
 
 
-def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: bool = True) -> Iterator:
-    """Pass ``rows`` through with a progress bar and ETA (rich) on stderr, redrawn twice a second.
+@contextmanager
+def progress_bar(
+    total: int, completed: int = 0, description: str = "simulating trials", enabled: bool = True
+):
+    """A progress bar with ETA (rich) on stderr, redrawn twice a second; yields ``advance(text)``,
+    which counts one more step done and, given ``text``, shows it beside the bar.
 
-    ``total`` counts every trial of the run, ``completed`` those done before it started (a
-    resumed run); ``label(item)`` gives the text beside the bar.
+    ``total`` counts every step of the run, ``completed`` those done before it started (a
+    resumed run).
     """
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -389,10 +393,17 @@ def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: b
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     options = {"console": Console(stderr=True), "transient": True, "refresh_per_second": 2}
     with Progress(*columns, disable=not enabled, **options) as bar:
-        task = bar.add_task("simulating trials", total=total, completed=completed)
+        task = bar.add_task(description, total=total, completed=completed)
+        yield lambda text=None: bar.update(task, advance=1, **({"description": text} if text else {}))
+
+
+def track(rows: Iterator, total: int, completed: int = 0, label=None, enabled: bool = True) -> Iterator:
+    """Pass ``rows`` through :func:`progress_bar` (``total`` trials, ``completed`` done before);
+    ``label(item)`` gives the text beside the bar."""
+    with progress_bar(total, completed, enabled=enabled) as advance:
         for item in rows:
             yield item
-            bar.update(task, advance=1, description=label(item) if label else "simulating trials")
+            advance(label(item) if label else None)
 
 
 def run_all(jobs: Sequence[TrialJob], **options) -> list[dict]:

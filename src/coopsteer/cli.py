@@ -224,26 +224,9 @@ def study(
     # the drawing processes are forked first, so that they import matplotlib on the second core
     # while this process imports the simulation and the statistics
     with Drawing() as drawing:
-        from coopsteer.study.conduct import StudyPlan, conduct_study, extend_plan
+        from coopsteer.study.conduct import conduct_study
 
-        if add_participants is not None:
-            given = [
-                n for n in ("participants", "seed", "scenarios", "conditions", "config") if _given(ctx, n)
-            ]
-            if given:
-                raise UserError(
-                    f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
-                )
-            plan = extend_plan(out, add_participants)
-        else:
-            at_least_one(participants=participants)
-            plan = StudyPlan(
-                settings_from(config),
-                scenario_list(scenarios),
-                participants,
-                seed,
-                condition_list(conditions),
-            )
+        plan = _study_plan(ctx, out, add_participants, participants, seed, scenarios, conditions, config)
         with _one_line_warnings():
             workers = _confirm_cost(plan, logs, workers, scheduler, yes)
             options = {"workers": workers, "scheduler": scheduler, "logs": logs, "drawing": drawing}
@@ -251,6 +234,24 @@ def study(
     typer.echo(
         f"{summary['trials']} trials ({summary['simulated']} simulated, {summary['skipped']} already "
         f"done). Report: {summary['report'].resolve()}"
+    )
+
+
+def _study_plan(ctx, out, add_participants, participants, seed, scenarios, conditions, config):
+    """The plan of ``coopsteer study``: the folder's own study grown by ``add_participants``, or
+    the one the options describe."""
+    from coopsteer.study.conduct import StudyPlan, extend_plan
+
+    if add_participants is not None:
+        given = [n for n in ("participants", "seed", "scenarios", "conditions", "config") if _given(ctx, n)]
+        if given:
+            raise UserError(
+                f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
+            )
+        return extend_plan(out, add_participants)
+    at_least_one(participants=participants)
+    return StudyPlan(
+        settings_from(config), scenario_list(scenarios), participants, seed, condition_list(conditions)
     )
 
 

@@ -174,3 +174,24 @@ def test_a_long_table_shows_its_first_rows_and_names_the_file_that_holds_them_al
     assert f"first {SHOWN_ROWS} of {SHOWN_ROWS + 7} rows" in long and "<code>metrics.csv</code>" in long
     assert len(parse(whole).tables[0]) == SHOWN_ROWS + 8 and "metrics.csv" not in whole
     assert frame_html(rows.head(SHOWN_ROWS), "metrics.csv") == frame_html(rows.head(SHOWN_ROWS))
+
+
+def test_a_bar_chart_leaves_out_an_infinite_mean_without_a_warning(tmp_path):
+    import warnings
+
+    from coopsteer.study.figures import bar_chart
+
+    table = pd.DataFrame(
+        {
+            "scenario": "A",
+            "condition": ["none", "gain_tuned", "tlc"],
+            "metric": "min_tlc",
+            "mean": [np.inf, 3.0, 2.5],
+            "sd": [np.nan, 0.5, 0.4],
+        }
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an infinite bar made matplotlib warn of NaN transforms
+        bar_chart(table, "min_tlc", "min TLC [s]", "t", tmp_path / "b.png")
+    assert (tmp_path / "b.png").stat().st_size > 1000
+    assert table["mean"].iloc[0] == np.inf  # the caller's table is left as it was

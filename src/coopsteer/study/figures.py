@@ -222,7 +222,8 @@ def bar_chart(
         (Holm-corrected Wilcoxon, p < 0.05) are marked with brackets and stars.
     """
     plt = pyplot()
-    rows = table[table["metric"] == metric]
+    # an infinite mean (min_tlc of a drive that never approached a line) draws no bar, as NaN
+    rows = table[table["metric"] == metric].replace([np.inf, -np.inf], np.nan)
     scenarios = sorted(rows["scenario"].unique())
     fig, axes = plt.subplots(
         1, len(scenarios), figsize=(4.2 * len(scenarios), 3.9), sharey=True, squeeze=False

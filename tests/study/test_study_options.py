@@ -102,3 +102,20 @@ def test_a_studys_time_courses_are_drawn_once_while_its_trials_run(tmp_path, mon
     # one per shown participant, handed over while the trials ran, not drawn again with the outputs
     assert [d for d in drawn if d[0] == "time_course"] == [("time_course", False)] * 2
     assert (tmp_path / "figures" / "fig5_A_P01.png").stat().st_size > 10_000
+
+
+def test_a_study_on_two_workers_draws_its_figures_in_the_drawing_processes_as_one_in_process(tmp_path):
+    from coopsteer.study import figures
+    from coopsteer.study.conduct import conduct_study
+
+    plan = StudyPlan(Settings(), ("A",), 2, 5)
+    with figures.Drawing() as drawing:
+        assert drawing.pool is not None  # forked before the cluster starts
+        conduct_study(tmp_path / "two", plan, workers=2, progress=False, logs="first", drawing=drawing)
+    conduct_study(tmp_path / "one", plan, workers=1, progress=False, logs="first")
+    two, one = tmp_path / "two", tmp_path / "one"
+    assert (two / "metrics.csv").read_bytes() == (one / "metrics.csv").read_bytes()
+    drawn = sorted(p.name for p in (two / "figures").glob("*.png"))
+    assert drawn == sorted(p.name for p in (one / "figures").glob("*.png"))
+    assert "fig5_A_P01.png" in drawn and "fig7_rms_e.png" in drawn
+    assert all((two / "figures" / name).stat().st_size > 5_000 for name in drawn)

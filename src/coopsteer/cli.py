@@ -217,6 +217,7 @@ def study(
     config: ConfigOpt = None,
 ):
     """Run the virtual user study and write its folder: logs, metrics, Table 2, figures, report."""
+    from coopsteer.loading import loading_libraries
     from coopsteer.results import check_folder
     from coopsteer.study.figures import Drawing
 
@@ -224,7 +225,8 @@ def study(
     # the drawing processes are forked first, so that they import matplotlib on the second core
     # while this process imports the simulation and the statistics
     with Drawing() as drawing:
-        from coopsteer.study.conduct import conduct_study
+        with loading_libraries():
+            from coopsteer.study.conduct import conduct_study
 
         plan = _study_plan(ctx, out, add_participants, participants, seed, scenarios, conditions, config)
         with _one_line_warnings():

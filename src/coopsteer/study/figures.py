@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from coopsteer.loading import loading_libraries
 from coopsteer.sim.plot import PANELS, status_axis
 from coopsteer.study.labels import condition_color, condition_label
 
@@ -35,11 +36,12 @@ PROCESSES = 2
 def _start() -> None:
     """Import what drawing needs (in the drawing process, while the study goes on): pyplot, the
     Parquet reader of Figs. 5-6 and the robustness figure's module."""
-    import pyarrow.parquet  # noqa: F401
+    with loading_libraries():
+        import pyarrow.parquet  # noqa: F401
 
-    import coopsteer.study.robustness  # noqa: F401
+        import coopsteer.study.robustness  # noqa: F401
 
-    pyplot()
+        pyplot()
 
 
 class Drawing:

@@ -90,6 +90,43 @@ class Drawing:
             self.pool.shutdown(wait=exc[0] is None, cancel_futures=exc[0] is not None)
 
 
+#: The figures of this process by layout, drawn on again by :func:`canvas`.
+_CANVASES: dict[tuple, tuple] = {}
+
+
+def canvas(nrows: int, ncols: int, figsize: tuple[float, float], sharex=False, sharey=False):
+    """A figure of ``nrows x ncols`` axes (always a 2-D array), cleared, to draw a figure on.
+
+    The first call for a layout makes the figure (off pyplot: nothing is left open); later calls
+    return it with every artist, legend, title and label of the last drawing removed and the
+    limits back on autoscale. Its axes and their ticks are not made again, which is a quarter
+    to a third of a bar chart's or a time course's time. A figure drawn on a reused canvas has
+    the pixels of one drawn on a new one (tested). One drawing at a time: not for threads.
+    """
+    key = (nrows, ncols, figsize, sharex, sharey)
+    if key not in _CANVASES:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize)
+        _CANVASES[key] = fig, fig.subplots(nrows, ncols, sharex=sharex, sharey=sharey, squeeze=False)
+    fig, axes = _CANVASES[key]
+    for legend in list(fig.legends):
+        legend.remove()
+    fig.suptitle("")
+    for ax in fig.axes:
+        for artist in [*ax.lines, *ax.patches, *ax.texts, *ax.collections, *ax.images]:
+            artist.remove()
+        ax.containers.clear()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        ax.set_title("")
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.relim()
+        ax.set_autoscale_on(True)
+    return fig, axes
+
+
 #: PNG encoding that favours speed (zlib level 1): a figure compresses in a fifth of the time,
 #: for files about a third larger. The margins are fixed (``subplots_adjust``, wide enough for
 #: the longest tick labels) instead of ``tight_layout``, which draws each figure twice.
@@ -108,8 +145,8 @@ def lane_change_courses(
     ``trials`` maps condition -> log; ``t_cross`` condition -> crossing time [s]. Lateral
     position for all conditions; target, status, gain and torques for the assisted ones.
     """
-    plt = pyplot()
-    fig, axes = plt.subplots(len(PANELS), 1, figsize=(6, 11), sharex=True)
+    fig, axes = canvas(len(PANELS), 1, figsize=(6, 11), sharex=True)
+    axes = axes[:, 0]
     for cond, frame in trials.items():
         t0 = t_cross.get(cond)
         if t0 is None:
@@ -139,7 +176,6 @@ def lane_change_courses(
     fig.suptitle(title, fontsize=10)
     fig.subplots_adjust(left=0.13, right=0.975, bottom=0.055, top=0.96, hspace=0.17)
     fig.savefig(path, dpi=110, pil_kwargs=FAST_PNG)
-    plt.close(fig)
 
 
 #: The log columns Figs. 5-6 draw.
@@ -223,13 +259,10 @@ def bar_chart(
         :func:`~coopsteer.analysis.repeated_measures` output: significant pairwise differences
         (Holm-corrected Wilcoxon, p < 0.05) are marked with brackets and stars.
     """
-    plt = pyplot()
     # an infinite mean (min_tlc of a drive that never approached a line) draws no bar, as NaN
     rows = table[table["metric"] == metric].replace([np.inf, -np.inf], np.nan)
     scenarios = sorted(rows["scenario"].unique())
-    fig, axes = plt.subplots(
-        1, len(scenarios), figsize=(4.2 * len(scenarios), 3.9), sharey=True, squeeze=False
-    )
+    fig, axes = canvas(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.9), sharey=True)
     handles = {}
     for ax, scen in zip(axes[0], scenarios, strict=True):
         handles |= _bars(ax, rows, scen, metric, paper)
@@ -249,7 +282,6 @@ def bar_chart(
     width = 4.2 * len(scenarios)  # inches; the margins in inches, so the y label fits at any width
     fig.subplots_adjust(left=0.8 / width, right=1 - 0.08 / width, bottom=bottom, top=0.83, wspace=0.06)
     fig.savefig(path, dpi=110, pil_kwargs=FAST_PNG)
-    plt.close(fig)
 
 
 def _bars(ax, rows: pd.DataFrame, scen: str, metric: str, paper: pd.DataFrame | None) -> dict:

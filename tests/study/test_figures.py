@@ -1,5 +1,7 @@
 """Figures drawn on a reused canvas are the figures drawn on a new one, pixel for pixel."""
 
+import gc
+
 import matplotlib.image
 import numpy as np
 import pandas as pd
@@ -18,6 +20,7 @@ def fresh_canvases():
     figures._CANVASES.clear()
     yield
     figures._CANVASES.clear()
+    gc.unfreeze()  # what figures._start froze
 
 
 def pixels(path) -> np.ndarray:
@@ -87,3 +90,15 @@ def test_a_time_course_on_a_reused_canvas_has_the_pixels_of_a_new_one(tmp_path, 
     assert len(figures._CANVASES) == 1
     assert not np.array_equal(new, other)
     assert np.array_equal(new, again)
+
+
+def test_figures_on_the_canvases_a_drawing_process_makes_first_have_the_pixels_of_new_ones(
+    tmp_path, fresh_canvases
+):
+    new = course(tmp_path, "new", 0), bar(tmp_path, "new", study_data(0), "rms_e")
+    figures._CANVASES.clear()
+    figures._start()  # as a drawing process does: its canvases made and drawn blank
+    assert len(figures._CANVASES) == 2
+    prepared = course(tmp_path, "new", 0), bar(tmp_path, "new", study_data(0), "rms_e")
+    assert len(figures._CANVASES) == 2  # drawn on the canvases made first
+    assert all(np.array_equal(a, b) for a, b in zip(new, prepared, strict=True))

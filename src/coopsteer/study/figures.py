@@ -35,13 +35,17 @@ PROCESSES = 2
 
 def _start() -> None:
     """Import what drawing needs (in the drawing process, while the study goes on): pyplot, the
-    Parquet reader of Figs. 5-6 and the robustness figure's module."""
+    Parquet reader of Figs. 5-6 and the robustness figure's module; make the canvases of Figs.
+    5-6 and of a two-scenario bar chart."""
     with loading_libraries():
         import pyarrow.parquet  # noqa: F401
 
         import coopsteer.study.robustness  # noqa: F401
 
         pyplot()
+    # the default study's canvases, axes and ticks made while nothing is yet to be drawn
+    for fig, _ in (course_canvas(), bar_canvas(2)):
+        fig.draw_without_rendering()
 
 
 class Drawing:
@@ -127,6 +131,16 @@ def canvas(nrows: int, ncols: int, figsize: tuple[float, float], sharex=False, s
     return fig, axes
 
 
+def course_canvas():
+    """The canvas of Figs. 5-6 (:func:`lane_change_courses`): one panel per log column drawn."""
+    return canvas(len(PANELS), 1, figsize=(6, 11), sharex=True)
+
+
+def bar_canvas(n_scenarios: int):
+    """The canvas of a bar chart (:func:`bar_chart`): one panel per scenario, side by side."""
+    return canvas(1, n_scenarios, figsize=(4.2 * n_scenarios, 3.9), sharey=True)
+
+
 #: PNG encoding that favours speed (zlib level 1): a figure compresses in a fifth of the time,
 #: for files about a third larger. The margins are fixed (``subplots_adjust``, wide enough for
 #: the longest tick labels) instead of ``tight_layout``, which draws each figure twice.
@@ -145,7 +159,7 @@ def lane_change_courses(
     ``trials`` maps condition -> log; ``t_cross`` condition -> crossing time [s]. Lateral
     position for all conditions; target, status, gain and torques for the assisted ones.
     """
-    fig, axes = canvas(len(PANELS), 1, figsize=(6, 11), sharex=True)
+    fig, axes = course_canvas()
     axes = axes[:, 0]
     for cond, frame in trials.items():
         t0 = t_cross.get(cond)
@@ -262,7 +276,7 @@ def bar_chart(
     # an infinite mean (min_tlc of a drive that never approached a line) draws no bar, as NaN
     rows = table[table["metric"] == metric].replace([np.inf, -np.inf], np.nan)
     scenarios = sorted(rows["scenario"].unique())
-    fig, axes = canvas(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.9), sharey=True)
+    fig, axes = bar_canvas(len(scenarios))
     handles = {}
     for ax, scen in zip(axes[0], scenarios, strict=True):
         handles |= _bars(ax, rows, scen, metric, paper)

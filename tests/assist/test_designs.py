@@ -289,3 +289,15 @@ def test_override_ramps_down_when_disengaged_and_holds_in_a_turn():
         s.law_nm = 0.0
         got = override.update(measured(y=-1.0, yaw_rate=yaw_rate, tau_das=0.0), p, s)[0]
         assert (got == 0.0) == wants_zero
+
+
+@pytest.mark.parametrize("condition", ["gain_tuned", "tlc", "game", "none"])
+def test_a_record_holds_the_params_of_its_own_condition_alone(condition):
+    from coopsteer import assist
+    from coopsteer.assist.library import DESIGNS
+
+    settings = Settings().with_condition(condition)
+    rec = np.zeros(1, assist.params_dtype())[0]
+    assist.fill_params(rec, settings.assist, V, DT, vehicle=settings.vehicle, steering=settings.steering)
+    filled = {c.key for c in DESIGNS if rec[c.key].tobytes() != bytes(rec[c.key].nbytes)}
+    assert filled == ({condition} - {"none"})  # so a non-game trial never solves the game

@@ -61,6 +61,9 @@ def _with_common(common, parts: dict[str, np.dtype]) -> np.dtype:
 def fill_params(rec, asst, speed_mps: float, dt_s: float, user=None, vehicle=None, steering=None) -> None:
     """Write ``p.assist`` (the record ``rec``) from the assist settings, speed [m/s] and step [s].
 
+    Only the condition's own design is filled (the others' records are left as they are, zero
+    in a new record): :func:`~coopsteer.assist.library.decide_assist` runs that design alone,
+    and the game design's solve (65 Riccati equations, 0.15 s) is made only for a game trial.
     ``vehicle`` and ``steering`` (the run's settings) give the game design its linear model.
     """
     from coopsteer.assist import game
@@ -68,9 +71,10 @@ def fill_params(rec, asst, speed_mps: float, dt_s: float, user=None, vehicle=Non
 
     condition = Condition.USER if user is not None else Condition.from_key(asst.condition)
     rec["condition"], rec["max_torque_nm"] = condition, asst.max_torque_nm
-    for c, design in DESIGNS.items():
+    design = DESIGNS.get(condition)
+    if design is not None:
         plant = (vehicle, steering) if design is game else ()
-        fill(rec[c.key], design.params(asst, speed_mps, dt_s, *plant))
+        fill(rec[condition.key], design.params(asst, speed_mps, dt_s, *plant))
     if user is not None:
         fill(rec["user"], user.values(asst.user.values))
 

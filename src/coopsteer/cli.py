@@ -285,7 +285,8 @@ def _confirm_cost(plan, logs, workers, scheduler, yes) -> int | None:
         typer.echo(f"{cost} on {scheduler or f'{n_workers} worker(s)'}", err=True)
     if cost.large and not yes and not typer.confirm("run it?", err=True):
         raise typer.Exit(1)
-    return None if scheduler else n_workers
+    # no --workers: the runner chooses (in this process, one thread per core), as without the CLI
+    return None if scheduler or workers is None else n_workers
 
 
 @app.command()

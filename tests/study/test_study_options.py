@@ -119,3 +119,20 @@ def test_a_study_on_two_workers_draws_its_figures_in_the_drawing_processes_as_on
     assert drawn == sorted(p.name for p in (one / "figures").glob("*.png"))
     assert "fig5_A_P01.png" in drawn and "fig7_rms_e.png" in drawn
     assert all((two / "figures" / name).stat().st_size > 5_000 for name in drawn)
+
+
+def test_a_small_study_runs_its_trials_on_a_thread_per_core_unless_one_worker_is_asked(tmp_path, monkeypatch):
+    from coopsteer.study import runner
+
+    used, run = [], runner._map_threads
+
+    def spy(jobs, threads):
+        used.append(threads)
+        return run(jobs, threads)
+
+    monkeypatch.setattr(runner, "_map_threads", spy)
+    monkeypatch.setattr(runner, "cores", lambda: 2)
+    small = ("--scenarios", "A", "--participants", 1, "--conditions", "none,gain_tuned", "--logs", "none")
+    assert invoke("study", "--out", tmp_path / "default", *small).exit_code == 0
+    assert invoke("study", "--out", tmp_path / "one", "--workers", 1, *small).exit_code == 0
+    assert used == [2, 1]  # the command once ran every small study on one thread

@@ -222,13 +222,14 @@ def study(
     from coopsteer.study.figures import Drawing
 
     check_folder(out)
+    given = _study_options(ctx, out, add_participants, participants, scenarios, config)
     # the drawing processes are forked first, so that they import matplotlib on the second core
     # while this process imports the simulation and the statistics
     with Drawing() as drawing:
         with loading_libraries():
             from coopsteer.study.conduct import conduct_study
 
-        plan = _study_plan(ctx, out, add_participants, participants, seed, scenarios, conditions, config)
+        plan = _study_plan(out, add_participants, given, participants, seed, conditions)
         with _one_line_warnings():
             workers = _confirm_cost(plan, logs, workers, scheduler, yes)
             options = {"workers": workers, "scheduler": scheduler, "logs": logs, "drawing": drawing}
@@ -239,22 +240,30 @@ def study(
     )
 
 
-def _study_plan(ctx, out, add_participants, participants, seed, scenarios, conditions, config):
-    """The plan of ``coopsteer study``: the folder's own study grown by ``add_participants``, or
-    the one the options describe."""
-    from coopsteer.study.conduct import StudyPlan, extend_plan
-
+def _study_options(ctx, out, add_participants, participants, scenarios, config):
+    """The settings and scenario names of a new study, or None with ``--add-participants``
+    (which reads them from the folder and must come alone): the options checked before the
+    drawing processes start, so that a mistake in them is reported at once."""
     if add_participants is not None:
         given = [n for n in ("participants", "seed", "scenarios", "conditions", "config") if _given(ctx, n)]
         if given:
             raise UserError(
                 f"--add-participants reads the study's settings from {out}; leave out --{given[0]}"
             )
-        return extend_plan(out, add_participants)
+        return None
     at_least_one(participants=participants)
-    return StudyPlan(
-        settings_from(config), scenario_list(scenarios), participants, seed, condition_list(conditions)
-    )
+    return settings_from(config), scenario_list(scenarios)
+
+
+def _study_plan(out, add_participants, given, participants, seed, conditions):
+    """The plan of ``coopsteer study``: the folder's own study grown by ``add_participants``, or
+    the one the options describe (``given``: :func:`_study_options`)."""
+    from coopsteer.study.conduct import StudyPlan, extend_plan
+
+    if given is None:
+        return extend_plan(out, add_participants)
+    settings, names = given
+    return StudyPlan(settings, names, participants, seed, condition_list(conditions))
 
 
 @contextmanager

@@ -136,3 +136,14 @@ def test_a_small_study_runs_its_trials_on_a_thread_per_core_unless_one_worker_is
     assert invoke("study", "--out", tmp_path / "default", *small).exit_code == 0
     assert invoke("study", "--out", tmp_path / "one", "--workers", 1, *small).exit_code == 0
     assert used == [2, 1]  # the command once ran every small study on one thread
+
+
+def test_a_mistake_in_the_options_is_reported_before_the_drawing_processes_start(tmp_path, monkeypatch):
+    from coopsteer.study import figures
+
+    started = []
+    monkeypatch.setattr(figures.Drawing, "__init__", lambda self, *a: started.append(True))
+    one_line_error(invoke("study", "--out", tmp_path / "s", "--participants", 0), "--participants 0")
+    one_line_error(invoke("study", "--out", tmp_path / "s", "--config", tmp_path / "none.toml"), "none.toml")
+    one_line_error(invoke("study", "--out", tmp_path / "s", "--add-participants", 2, "--seed", 3), "--seed")
+    assert not started and not (tmp_path / "s").exists()

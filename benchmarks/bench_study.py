@@ -2,7 +2,8 @@
 
 Run by hand (it takes several minutes): ``.venv/bin/python benchmarks/bench_study.py [participants]``.
 
-1. The default study (30 trials, figures, report), warm: run once to fill the caches, then timed.
+1. The default study (30 trials, figures, report), warm: run once to fill the caches, then timed
+   :data:`DEFAULT_RUNS` times (best and median).
 2. Pure simulation of the large study's trials (the same settings, participants, scenarios,
    conditions and seeds) with ``run_batch`` on one thread per core, in batches of a few trials
    whose logs are dropped at once: the time the closed loop alone needs on this machine.
@@ -106,14 +107,23 @@ def report_pure(when: str, n: int, run: tuple[float, float, int]) -> None:
     )
 
 
+#: Timed runs of the default study: the best shows the code, the median the machine's drift.
+DEFAULT_RUNS = 5
+
+
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     print(f"{cores()} cores, load average {os.getloadavg()[0]:.1f}")
     with tempfile.TemporaryDirectory(prefix="coopsteer-bench-") as tmp:
-        default = [COOPSTEER, "study", "--out", f"{tmp}/default"]
-        timed_command(default)
-        wall, cpu, _ = timed_command([*default[:-1], f"{tmp}/default2"])
-        print(f"default study (30 trials, figures, report), warm: {wall:.1f} s wall, {cpu:.1f} s CPU")
+        timed_command([COOPSTEER, "study", "--out", f"{tmp}/default"])  # fills the caches
+        runs = sorted(
+            timed_command([COOPSTEER, "study", "--out", f"{tmp}/default{i}"]) for i in range(DEFAULT_RUNS)
+        )
+        (best, best_cpu, _), (median, _, _) = runs[0], runs[DEFAULT_RUNS // 2]
+        print(
+            f"default study (30 trials, figures, report), warm, {DEFAULT_RUNS} runs: best {best:.1f} s wall "
+            f"({best_cpu:.1f} s CPU), median {median:.1f} s"
+        )
         before = pure_simulation(n)
         report_pure("before", n, before)
         big = [COOPSTEER, "study", "--participants", str(n), "--logs", "none", "--yes", "--out", f"{tmp}/big"]

@@ -129,18 +129,12 @@ def sample_points(ranges, samples: int, seed: int) -> np.ndarray:
 CHECKED_PAIRS = 8
 
 
-def _masked_record(settings: Settings, condition: str, person, scenario) -> bytes:
-    """The params record a trial of ``condition`` reads, as bytes: the packed record with the other
-    built-in designs' parts (``p.assist.<design>``) zeroed, since ``assist.library.decide_assist``
-    runs the condition's own design alone."""
-    from coopsteer.assist.library import DESIGNS
+def _record(settings: Settings, condition: str, person, scenario) -> bytes:
+    """The params record a trial of ``condition`` reads, as bytes: the packed record, which holds
+    the condition's own design alone (:func:`coopsteer.assist.fill_params`)."""
     from coopsteer.sim.params import pack_params
 
-    rec = pack_params(settings.with_condition(condition), person, scenario).copy()
-    for design in DESIGNS:
-        if design.key != condition:
-            rec["assist"][design.key] = 0
-    return rec.tobytes()
+    return pack_params(settings.with_condition(condition), person, scenario).tobytes()
 
 
 def _at(settings: Settings, names, x) -> Settings:
@@ -152,7 +146,7 @@ def dependencies(settings: Settings, names, points, scenario, person) -> dict[st
     """The varied parameters (indices into ``names``) each condition's trials can depend on.
 
     A parameter is left out for a built-in condition when changing it alone changes nothing of
-    the params record that condition's trials read (:func:`_masked_record`) on
+    the params record that condition's trials read (:func:`_record`) on
     :data:`CHECKED_PAIRS` pairs of points (a point and the same point with that parameter taken
     from another one): e.g. ``assist.gain_tuned.*`` or ``assist.lag_s`` for ``none``. A trial is
     a function of that record, its participant, scenario and seed, so such trials are the same
@@ -172,7 +166,7 @@ def dependencies(settings: Settings, names, points, scenario, person) -> dict[st
                 moved = x.copy()
                 moved[i] = other[i]
                 a, b = (_at(settings, names, v) for v in (x, moved))
-                if _masked_record(a, cond, person, scenario) != _masked_record(b, cond, person, scenario):
+                if _record(a, cond, person, scenario) != _record(b, cond, person, scenario):
                     deps.append(i)
                     break
         out[cond] = tuple(deps)

@@ -1,6 +1,8 @@
 """Figures drawn on a reused canvas are the figures drawn on a new one, pixel for pixel."""
 
 import gc
+import os
+import time
 
 import matplotlib.image
 import numpy as np
@@ -102,3 +104,21 @@ def test_figures_on_the_canvases_a_drawing_process_makes_first_have_the_pixels_o
     prepared = course(tmp_path, "new", 0), bar(tmp_path, "new", study_data(0), "rms_e")
     assert len(figures._CANVASES) == 2  # drawn on the canvases made first
     assert all(np.array_equal(a, b) for a, b in zip(new, prepared, strict=True))
+
+
+def test_the_drawing_processes_import_matplotlib_one_at_a_time(tmp_path, monkeypatch):
+    """So that the study's own imports, which its trials wait for, always keep a core."""
+    pyplot = figures.pyplot
+
+    def timed_pyplot():  # inherited by the forked drawing processes
+        start = time.monotonic()
+        time.sleep(0.3)
+        (tmp_path / str(os.getpid())).write_text(f"{start} {time.monotonic()}")
+        return pyplot()
+
+    monkeypatch.setattr(figures, "pyplot", timed_pyplot)
+    with figures.Drawing() as drawing:
+        drawing.wait()
+    spans = sorted(tuple(map(float, f.read_text().split())) for f in tmp_path.iterdir())
+    assert len(spans) == figures.PROCESSES
+    assert all(later[0] >= earlier[1] for earlier, later in zip(spans, spans[1:], strict=False))

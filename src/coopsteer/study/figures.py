@@ -7,6 +7,7 @@ report), so the two cores share the outputs.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
@@ -33,19 +34,34 @@ def pyplot():
 PROCESSES = 2
 
 
+#: Held by the drawing process that is starting (:func:`_start`); inherited at the fork.
+_STARTING = None
+
+
+def _inherit(starting) -> None:
+    """Keep the lock the drawing processes start under (the pool's initializer)."""
+    global _STARTING
+    _STARTING = starting
+
+
 def _start() -> None:
     """Import what drawing needs (in the drawing process, while the study goes on): pyplot, the
     Parquet reader of Figs. 5-6 and the robustness figure's module; make the canvases of Figs.
-    5-6 and of a two-scenario bar chart."""
-    with loading_libraries():
-        import pyarrow.parquet  # noqa: F401
+    5-6 and of a two-scenario bar chart.
 
-        import coopsteer.study.robustness  # noqa: F401
+    One drawing process starts at a time, so the study's own imports, which its trials wait
+    for, always have a core: the second starts while the first trial sets up its compiled code.
+    """
+    with _STARTING or contextlib.nullcontext():
+        with loading_libraries():
+            import pyarrow.parquet  # noqa: F401
 
-        pyplot()
-    # the default study's canvases, axes and ticks made while nothing is yet to be drawn
-    for fig, _ in (course_canvas(), bar_canvas(2)):
-        fig.draw_without_rendering()
+            import coopsteer.study.robustness  # noqa: F401
+
+            pyplot()
+        # the default study's canvases, axes and ticks made while nothing is yet to be drawn
+        for fig, _ in (course_canvas(), bar_canvas(2)):
+            fig.draw_without_rendering()
 
 
 class Drawing:
@@ -64,7 +80,10 @@ class Drawing:
         # forked (a copy of this process, so a script without a __main__ guard still works), and
         # at once, before the trials start threads; where fork is not offered, figures are drawn here
         if parallel and "fork" in multiprocessing.get_all_start_methods():
-            self.pool = ProcessPoolExecutor(PROCESSES, mp_context=multiprocessing.get_context("fork"))
+            fork = multiprocessing.get_context("fork")
+            self.pool = ProcessPoolExecutor(
+                PROCESSES, mp_context=fork, initializer=_inherit, initargs=(fork.Lock(),)
+            )
             self.pending += [self.pool.submit(_start) for _ in range(PROCESSES)]  # imports overlap the trials
 
     def draw(self, function, *args) -> None:

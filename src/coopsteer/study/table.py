@@ -91,15 +91,15 @@ def table2_markdown(table: pd.DataFrame, metrics: list[str]) -> str:
     """
     scenarios = sorted(table["scenario"].unique())
     conditions = ordered_conditions(table["condition"])
-    idx = table.set_index(["scenario", "condition", "metric"])
+    rows = table[["scenario", "condition", "metric", "mean", "sd"]].itertuples(index=False)
+    cells_of = {(s, c, m): mean_sd(mean, sd) for s, c, m, mean, sd in rows}
+    units = dict(zip(table["metric"], table["unit"], strict=True))
     cols = [(s, c) for s in scenarios for c in conditions]
     head = "| | " + " | ".join(_md(f"{s}: {condition_label(c)}") for s, c in cols) + " |"
     lines = [head, "|" + "---|" * (1 + len(cols))]
     for m in metrics:
-        cells = [
-            mean_sd(*idx.loc[(s, c, m), ["mean", "sd"]]) if (s, c, m) in idx.index else "–" for s, c in cols
-        ]
-        unit = table.loc[table["metric"] == m, "unit"].iloc[0] if (table["metric"] == m).any() else ""
+        cells = [cells_of.get((s, c, m), "–") for s, c in cols]
+        unit = units.get(m, "")
         lines.append(f"| {_md(metric_label(m, unit))} | " + " | ".join(_md(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -12,6 +12,7 @@ import pytest
 from coopsteer.analysis import METRIC_UNITS, PAPER_METRICS, repeated_measures
 from coopsteer.sim.plot import PANELS
 from coopsteer.study import figures
+from coopsteer.study.robustness import plot_followed_by_briskness
 from coopsteer.study.table import paper_scenario_a, table2
 
 CONDITIONS = ["none", "gain_tuned", "tlc"]
@@ -94,15 +95,46 @@ def test_a_time_course_on_a_reused_canvas_has_the_pixels_of_a_new_one(tmp_path, 
     assert np.array_equal(new, again)
 
 
+def drivers(seed: int) -> pd.DataFrame:
+    """Six drivers per scenario: briskness and the share of lane changes each assist followed."""
+    rng = np.random.default_rng(seed)
+    rows = [
+        {"scenario": s, "participant": f"P{i:02d}", "briskness_mps": 0.5 + 0.1 * i + seed}
+        | {"followed_gain_tuned": rng.uniform(), "followed_tlc": rng.uniform()}
+        for s in ("A", "B")
+        for i in range(6)
+    ]
+    return pd.DataFrame(rows)
+
+
+def robustness(tmp_path, name, seed):
+    path = tmp_path / f"{name}.png"
+    plot_followed_by_briskness(drivers(seed), path)
+    return pixels(path)
+
+
+def test_a_robustness_figure_on_a_reused_canvas_has_the_pixels_of_a_new_one(tmp_path, fresh_canvases):
+    new = robustness(tmp_path, "new", 0)
+    other = robustness(tmp_path, "other", 2)  # brisker drivers: other x limits
+    again = robustness(tmp_path, "again", 0)
+    assert len(figures._CANVASES) == 1
+    assert not np.array_equal(new, other)
+    assert np.array_equal(new, again)
+
+
 def test_figures_on_the_canvases_a_drawing_process_makes_first_have_the_pixels_of_new_ones(
     tmp_path, fresh_canvases
 ):
-    new = course(tmp_path, "new", 0), bar(tmp_path, "new", study_data(0), "rms_e")
+    def draw_all():
+        data = study_data(0)
+        return course(tmp_path, "c", 0), bar(tmp_path, "b", data, "rms_e"), robustness(tmp_path, "r", 0)
+
+    new = draw_all()
     figures._CANVASES.clear()
     figures._start()  # as a drawing process does: its canvases made and drawn blank
-    assert len(figures._CANVASES) == 2
-    prepared = course(tmp_path, "new", 0), bar(tmp_path, "new", study_data(0), "rms_e")
-    assert len(figures._CANVASES) == 2  # drawn on the canvases made first
+    assert len(figures._CANVASES) == 3
+    prepared = draw_all()
+    assert len(figures._CANVASES) == 3  # drawn on the canvases made first
     assert all(np.array_equal(a, b) for a, b in zip(new, prepared, strict=True))
 
 

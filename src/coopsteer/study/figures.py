@@ -47,7 +47,7 @@ def _inherit(starting) -> None:
 def _start() -> None:
     """Import what drawing needs (in the drawing process, while the study goes on): pyplot, the
     Parquet reader of Figs. 5-6 and the robustness figure's module; make the canvases of Figs.
-    5-6 and of a two-scenario bar chart.
+    5-6, of a two-scenario bar chart and of the two-scenario robustness figure.
 
     One drawing process starts at a time, so the study's own imports, which its trials wait
     for, always have a core: the second starts while the first trial sets up its compiled code.
@@ -56,11 +56,11 @@ def _start() -> None:
         with loading_libraries():
             import pyarrow.parquet  # noqa: F401
 
-            import coopsteer.study.robustness  # noqa: F401
+            from coopsteer.study.robustness import robustness_canvas
 
             pyplot()
         # the default study's canvases, axes and ticks made while nothing is yet to be drawn
-        for fig, _ in (course_canvas(), bar_canvas(2)):
+        for fig, _ in (course_canvas(), bar_canvas(2), robustness_canvas(2)):
             fig.draw_without_rendering()
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from coopsteer.study.figures import FAST_PNG, pyplot
+from coopsteer.study.figures import FAST_PNG, canvas
 from coopsteer.study.labels import condition_color, condition_label
 
 ASSISTED = ("gain_tuned", "tlc")
@@ -72,8 +72,7 @@ def followed_by_driver(events: pd.DataFrame) -> pd.DataFrame:
 def plot_followed_by_briskness(drivers: pd.DataFrame, path: Path) -> Path:
     """Share of a driver's lane changes followed, against the driver's briskness; one panel per scenario."""
     scenarios = sorted(drivers["scenario"].unique()) or ["(no lane changes)"]
-    plt = pyplot()
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.5 * len(scenarios), 3.4), squeeze=False)
+    fig, axes = robustness_canvas(len(scenarios))
     for ax, scenario in zip(axes[0], scenarios, strict=True):
         mine = drivers[drivers["scenario"] == scenario]
         for k, condition in enumerate(ASSISTED):  # rings after the first, so equal points both show
@@ -95,8 +94,12 @@ def plot_followed_by_briskness(drivers: pd.DataFrame, path: Path) -> Path:
     width = 4.5 * len(scenarios)  # inches; the margins in inches, so the labels fit at any width
     fig.subplots_adjust(left=0.6 / width, right=1 - 0.12 / width, bottom=0.15, top=0.9, wspace=0.3)
     fig.savefig(path, dpi=90, pil_kwargs=FAST_PNG)
-    plt.close(fig)
     return path
+
+
+def robustness_canvas(n_scenarios: int):
+    """The canvas of :func:`plot_followed_by_briskness`: one panel per scenario, side by side."""
+    return canvas(1, n_scenarios, figsize=(4.5 * n_scenarios, 3.4))
 
 
 def write_robustness(

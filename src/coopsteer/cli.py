@@ -7,6 +7,14 @@ imported inside each command, so ``coopsteer --help`` starts without pandas, sci
 
 from __future__ import annotations
 
+import os
+
+# set before numpy loads OpenBLAS (the imports below): one BLAS thread per command. The trials
+# run on their own threads and every matrix here has a few rows, so OpenBLAS's threads (one per
+# core) only spun beside them: 0.13 s of CPU in the default study. dask gives its workers the
+# same setting. A user's own OPENBLAS_NUM_THREADS is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import atexit
 import contextlib
 import gc

@@ -8,7 +8,7 @@ import pytest
 from coopsteer.config import ConfigError, Settings, settings_from_dict
 from coopsteer.sim.log import read_parquet
 from coopsteer.study import runner
-from coopsteer.study.conduct import StudyPlan, run_study
+from coopsteer.study.conduct import SHOWN_PARTICIPANTS, StudyPlan, run_study, running_order
 from coopsteer.study.design import condition_order, design
 from coopsteer.study.report import build_outputs
 from coopsteer.study.table import paper_scenario_a
@@ -171,3 +171,13 @@ def test_the_report_reads_as_a_page_a_colleague_can_use(study_dir):
     assert "Settings that differ from the defaults" in html and "None: every setting" in html
     manifest = json.loads((study_dir / "manifest.json").read_text())
     assert manifest["provenance"]["python"] and manifest["provenance"]["libraries"]["numpy"]
+
+
+def test_trials_run_shown_participants_first_then_the_longest_scenarios_first():
+    plan = StudyPlan(Settings(), scenarios=("A", "B"), n_participants=4, seed=7)
+    order = running_order(plan.specs(), plan)
+    shown = [s.participant_index < SHOWN_PARTICIPANTS for s in order]
+    assert shown == sorted(shown, reverse=True) and shown.count(True) == 2 * 2 * 3
+    rest = [s.scenario for s in order if s.participant_index >= SHOWN_PARTICIPANTS]
+    assert rest == ["B"] * 6 + ["A"] * 6  # B drives about three times as long as A
+    assert sorted(map(str, order)) == sorted(map(str, plan.specs()))  # every trial, once

@@ -511,8 +511,7 @@ def run_study(
     logs = check_logs(logs or (old or {}).get("logs"), len(specs))
     cells = _Design(plan, out, logs)
     store = MetricsStore.load(out)
-    todo = [s for s in specs if not cells.done(s, store)]
-    todo.sort(key=lambda s: s.participant_index >= SHOWN_PARTICIPANTS)  # rows do not depend on the order
+    todo = running_order([s for s in specs if not cells.done(s, store)], plan)
     # a study with nothing left to run starts no local workers (a scheduler is still reached)
     with Runner(len(todo), workers if todo else 1, scheduler) as runner:
         manifest = prepare_folder(out, plan, extending)
@@ -526,6 +525,22 @@ def run_study(
             if store.unsaved:
                 store.save()
     return {"trials": len(specs), "simulated": len(todo), "skipped": len(specs) - len(todo)}
+
+
+def running_order(todo: list[TrialSpec], plan: StudyPlan) -> list[TrialSpec]:
+    """The trials in the order they are run (the rows do not depend on it): those of the
+    participants Figs. 5-6 show first, so that their figures are drawn while the rest run; then
+    the longest scenarios first (:func:`expected_duration_s`), so that the workers finish
+    together instead of one running a long trial alone at the end."""
+    speed = plan.settings.vehicle.speed_kph
+    length = {name: expected_duration_s(scen, speed) for name, scen in plan.loaded.items()}
+
+    def place(spec: TrialSpec) -> tuple[int, float]:
+        if spec.participant_index < SHOWN_PARTICIPANTS:
+            return 0, 0.0
+        return 1, -length[spec.scenario]
+
+    return sorted(todo, key=place)
 
 
 def _simulate(

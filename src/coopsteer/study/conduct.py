@@ -528,10 +528,24 @@ def run_study(
 
 
 def running_order(todo: list[TrialSpec], plan: StudyPlan) -> list[TrialSpec]:
-    """The trials in the order they are run (the rows do not depend on it): those of the
-    participants Figs. 5-6 show first, so that their figures are drawn while the rest run; then
-    the longest scenarios first (:func:`expected_duration_s`), so that the workers finish
-    together instead of one running a long trial alone at the end."""
+    """Order the trials as they are run; the rows do not depend on it.
+
+    The trials of the participants Figs. 5-6 show come first, so that their figures are drawn
+    while the rest run; then the longest scenarios (:func:`expected_duration_s`), so that the
+    workers finish together instead of one running a long trial alone at the end.
+
+    Parameters
+    ----------
+    todo : list of TrialSpec
+        The trials left to run.
+    plan : StudyPlan
+        Their study (its scenarios and speed).
+
+    Returns
+    -------
+    list of TrialSpec
+        The same trials, in running order.
+    """
     speed = plan.settings.vehicle.speed_kph
     length = {name: expected_duration_s(scen, speed) for name, scen in plan.loaded.items()}
 

@@ -298,9 +298,9 @@ def bar_chart(
     fig, axes = bar_canvas(len(scenarios))
     handles = {}
     for ax, scen in zip(axes[0], scenarios, strict=True):
-        handles |= _bars(ax, rows, scen, metric, paper)
-        conds = list(rows[rows["scenario"] == scen].drop_duplicates("condition")["condition"])
-        sim = rows[rows["scenario"] == scen].set_index("condition").reindex(conds)
+        sim = rows[rows["scenario"] == scen].drop_duplicates("condition").set_index("condition")
+        handles |= _bars(ax, sim, scen, metric, paper)
+        conds = list(sim.index)
         tops = dict(zip(conds, (sim["mean"] + sim["sd"].fillna(0)).fillna(0), strict=True))
         _brackets(ax, {c: i for i, c in enumerate(conds)}, tops, significant_pairs(stats, scen, metric))
         ax.set_title(f"Scenario {scen}")
@@ -317,9 +317,9 @@ def bar_chart(
     fig.savefig(path, dpi=110, pil_kwargs=FAST_PNG)
 
 
-def _bars(ax, rows: pd.DataFrame, scen: str, metric: str, paper: pd.DataFrame | None) -> dict:
-    """The simulated bars of one scenario, and the paper's beside them where it has values."""
-    sim = rows[rows["scenario"] == scen].drop_duplicates("condition").set_index("condition")
+def _bars(ax, sim: pd.DataFrame, scen: str, metric: str, paper: pd.DataFrame | None) -> dict:
+    """The simulated bars of one scenario (``sim``: its rows by condition), and the paper's
+    beside them where it has values."""
     conds = list(sim.index)
     x = np.arange(len(conds))
     pap = None

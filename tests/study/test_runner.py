@@ -47,6 +47,19 @@ def test_local_workers_keep_the_adaptive_malloc_of_this_process(monkeypatch):
     assert "MALLOC_TRIM_THRESHOLD_" not in os.environ  # nor set here by the nannies
 
 
+def test_the_cluster_keeps_no_copy_of_every_job_it_ran():
+    """dask's debug logs kept each sent chunk (1,000 per connection): the command grew by every trial."""
+    import gc
+
+    jobs = _jobs(30)  # 90 trials, one per task; the logs keep 16 messages to each of 2 workers
+    own = {id(job) for job in jobs}
+    with Runner(len(jobs), workers=2) as cluster:
+        assert len(list(cluster.map(jobs, chunk=1))) == len(jobs)
+        gc.collect()
+        copies = sum(type(o) is TrialJob and id(o) not in own for o in gc.get_objects())
+    assert copies <= 2 * 16 < len(jobs) / 2  # 90 before
+
+
 def test_a_job_with_a_log_path_writes_its_log(tmp_path):
     from coopsteer.sim.log import read_parquet
 

@@ -71,6 +71,9 @@ QUIET_DASK = {
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.tick.interval": "500ms",
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    # dask keeps its last messages and events for debugging, 1,000 per connection by default;
+    # each message to a worker holds a whole chunk's jobs, so the command grew by ~5 KB a trial
+    "distributed.admin.low-level-log-length": 16,
 }
 
 

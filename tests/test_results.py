@@ -51,6 +51,17 @@ def test_an_atomic_write_that_fails_leaves_the_old_file_and_no_temporary(tmp_pat
     assert os.listdir(tmp_path) == ["m.json"]
 
 
+def test_a_temporary_that_cannot_be_made_is_reported_by_the_file_asked_for(tmp_path):
+    from coopsteer.errors import one_line
+
+    (tmp_path / "file").write_text("x")
+    target = tmp_path / "file" / "out.bin"  # its "folder" is a file
+    with pytest.raises(OSError) as caught:
+        write_bytes_atomic(target, b"data")
+    assert caught.value.filename == str(target)
+    assert one_line(caught.value).startswith(f"{target}: ") and ".tmp" not in one_line(caught.value)
+
+
 def test_a_manifest_is_read_or_refused_and_studies_compare_without_their_run_keys(tmp_path):
     assert read_manifest(tmp_path) is None
     (tmp_path / "manifest.json").write_bytes(b"\xff\xfe")

@@ -21,11 +21,11 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
 from importlib import metadata
 from pathlib import Path
 
 from coopsteer.config import ConfigError
+from coopsteer.errors import temp_file_beside
 
 MANIFEST = "manifest.json"
 LOGS = "logs"
@@ -129,7 +129,7 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
         ``path``.
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = temp_file_beside(path)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from coopsteer.errors import UserError
+from coopsteer.errors import UserError, temp_file_beside
 
 if TYPE_CHECKING:  # imported where used, so the schema and LogError load without pandas or pyarrow
     import pandas as pd
@@ -177,7 +176,7 @@ def write_table(table: pa.Table, path: str | os.PathLike, meta: dict) -> Path:
     table = table.replace_schema_metadata({**existing, METADATA_KEY: json.dumps(meta, default=str).encode()})
     floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
     others = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = temp_file_beside(path)
     os.close(fd)
     try:
         # byte-stream-split floats compress about a third smaller than dictionary-encoded ones; zstd's

@@ -40,15 +40,13 @@ def one_line(exc: BaseException) -> str:
     return " ".join(text.split())
 
 
-def temp_file_beside(path: os.PathLike, suffix: str = ".tmp") -> tuple[int, str]:
-    """Open a hidden temporary file in ``path``'s folder, to be renamed onto ``path``.
+def temp_file_beside(path: os.PathLike) -> tuple[int, str]:
+    """Open a hidden temporary file (``.NAME.XXXX.tmp``) in ``path``'s folder, to be renamed onto ``path``.
 
     Parameters
     ----------
     path : path-like
         The file the temporary will replace.
-    suffix : str
-        The temporary's suffix.
 
     Returns
     -------
@@ -59,7 +57,7 @@ def temp_file_beside(path: os.PathLike, suffix: str = ".tmp") -> tuple[int, str]
     path = os.fspath(path)
     folder, name = os.path.split(path)
     try:
-        return tempfile.mkstemp(prefix=f".{name}.", suffix=suffix, dir=folder or ".")
+        return tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder or ".")
     except OSError as exc:
         raise OSError(exc.errno, exc.strerror, path) from None
 
